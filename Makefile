@@ -1,0 +1,24 @@
+# The two commands of the README: `make demo` (the main job) and `make test` (every test).
+# Both run the idempotent set-up first, so each works on a fresh Debian machine on its own.
+SHELL := /bin/bash
+export PATH := $(HOME)/.cargo/bin:$(PATH)
+# OpenMPI refuses to run as root without these (CI and the dev machines run as root).
+export OMPI_ALLOW_RUN_AS_ROOT := 1
+export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
+
+OUT ?= out
+
+.PHONY: setup test demo
+setup:
+	@scripts/setup
+
+test: setup
+	cargo fmt --all -- --check
+	cargo clippy --workspace --all-targets -- -D warnings
+	cargo test --workspace
+
+demo: setup
+	@mkdir -p $(OUT)
+	cargo build --release -p sph-h5part --bin h5part --example write_sample
+	target/release/examples/write_sample $(OUT)/sample-disc-2d.h5part
+	target/release/h5part inspect $(OUT)/sample-disc-2d.h5part

@@ -1,0 +1,371 @@
+//! Writing H5Part files: whole files renamed into place when complete, and series files that
+//! grow one complete step at a time.
+
+use std::cell::Cell;
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
+
+use crate::error::{Error, Hdf5Context, Result};
+use crate::types::{write_attr, AttrValue, Element};
+use crate::{step_group_name, PARTIAL_PREFIX};
+
+/// How datasets are laid out on disk.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WriterOptions {
+    /// Elements per HDF5 chunk (also the unit of streamed reads that follow the layout).
+    pub chunk_len: usize,
+    /// gzip level 1–9, or `None` for uncompressed data (fastest; the paper's choice at scale).
+    pub deflate: Option<u8>,
+}
+
+impl Default for WriterOptions {
+    fn default() -> Self {
+        WriterOptions {
+            chunk_len: 1 << 16,
+            deflate: None,
+        }
+    }
+}
+
+/// An H5Part file being written. See [`Writer::create`] and [`Writer::open_series`].
+pub struct Writer {
+    file: Option<hdf5::File>,
+    path: PathBuf,
+    /// Where the file lives until it may appear under `path`.
+    temp: Option<PathBuf>,
+    /// Whether only `finish` moves `temp` into place (true), or already the first committed
+    /// step (false, series files).
+    whole_file: bool,
+    options: WriterOptions,
+}
+
+fn temp_name(path: &Path) -> PathBuf {
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp-{}-{n}", std::process::id()))
+}
+
+impl Writer {
+    /// A new file, written under a temporary name beside `path` and renamed to `path` by
+    /// [`Writer::finish`]. Dropped without `finish`, the temporary file is removed and nothing
+    /// appears under `path`.
+    pub fn create(path: impl AsRef<Path>, options: WriterOptions) -> Result<Writer> {
+        Self::create_temp(path.as_ref(), options, true)
+    }
+
+    fn create_temp(path: &Path, options: WriterOptions, whole_file: bool) -> Result<Writer> {
+        let temp = temp_name(path);
+        let file = hdf5::File::create(&temp).at(path, || "create file".into())?;
+        Ok(Writer {
+            file: Some(file),
+            path: path.to_path_buf(),
+            temp: Some(temp),
+            whole_file,
+            options,
+        })
+    }
+
+    /// A series file that grows during a run: created if absent, otherwise opened for appending.
+    /// Each step is written under a hidden group name and moved to `Step#N` only when complete,
+    /// then the file is flushed, so the file on disk only ever holds complete steps. A new file
+    /// appears under `path` with its first committed step. Hidden groups left by a crashed run
+    /// are removed on open.
+    pub fn open_series(path: impl AsRef<Path>, options: WriterOptions) -> Result<Writer> {
+        let path = path.as_ref();
+        if !path.exists() {
+            return Self::create_temp(path, options, false);
+        }
+        let file = hdf5::File::open_rw(path).map_err(|_| Error::NotHdf5 {
+            path: path.to_path_buf(),
+        })?;
+        let names = file.member_names().at(path, || "list groups".into())?;
+        for stale in names.iter().filter(|n| n.starts_with(PARTIAL_PREFIX)) {
+            file.unlink(stale)
+                .at(path, || format!("remove incomplete step `{stale}`"))?;
+        }
+        Ok(Writer {
+            file: Some(file),
+            path: path.to_path_buf(),
+            temp: None,
+            whole_file: false,
+            options,
+        })
+    }
+
+    fn file(&self) -> &hdf5::File {
+        self.file.as_ref().expect("file is open until finish")
+    }
+
+    /// The path the file has (or will have) when complete.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Set a file attribute (replacing one of the same name).
+    pub fn set_attr(&mut self, name: &str, value: impl Into<AttrValue>) -> Result<()> {
+        write_attr(&self.path, self.file(), name, &value.into())
+    }
+
+    /// The step indices already in the file, in numeric order.
+    pub fn steps(&self) -> Result<Vec<u64>> {
+        crate::read::step_indices(&self.path, self.file())
+    }
+
+    /// Remove every step with index > `last_kept` (a run restarted from an earlier step).
+    pub fn remove_steps_after(&mut self, last_kept: u64) -> Result<()> {
+        for index in self.steps()?.into_iter().filter(|&i| i > last_kept) {
+            let name = step_group_name(index);
+            self.file()
+                .unlink(&name)
+                .at(&self.path, || format!("remove step `{name}`"))?;
+        }
+        self.file().flush().at(&self.path, || "flush".into())
+    }
+
+    /// Begin step group `Step#<index>` with the attributes `TimeValue` = `time` (simulated
+    /// seconds, the name ParaView's reader uses) and `Step` = `solver_step`.
+    pub fn begin_step(
+        &mut self,
+        index: u64,
+        time: f64,
+        solver_step: u64,
+    ) -> Result<StepWriter<'_>> {
+        let final_name = step_group_name(index);
+        if self.file().link_exists(&final_name) {
+            return Err(Error::Usage {
+                path: self.path.clone(),
+                message: format!("step `{final_name}` already exists"),
+            });
+        }
+        let partial_name = format!("{PARTIAL_PREFIX}{final_name}");
+        if self.file().link_exists(&partial_name) {
+            self.file()
+                .unlink(&partial_name)
+                .at(&self.path, || format!("remove `{partial_name}`"))?;
+        }
+        let group = self
+            .file()
+            .create_group(&partial_name)
+            .at(&self.path, || format!("create `{final_name}`"))?;
+        write_attr(&self.path, &group, "TimeValue", &AttrValue::F64(time))?;
+        write_attr(&self.path, &group, "Step", &AttrValue::U64(solver_step))?;
+        Ok(StepWriter {
+            writer: self,
+            group,
+            index,
+            partial_name,
+            final_name,
+            lengths: Vec::new(),
+            open_datasets: Rc::new(Cell::new(0)),
+            committed: false,
+        })
+    }
+
+    /// After a committed step: a series file is complete at every step, a whole file only at
+    /// `finish`.
+    fn publish(&mut self) -> Result<()> {
+        self.file().flush().at(&self.path, || "flush".into())?;
+        if self.whole_file {
+            return Ok(());
+        }
+        self.move_into_place()
+    }
+
+    fn move_into_place(&mut self) -> Result<()> {
+        if let Some(temp) = self.temp.take() {
+            std::fs::rename(&temp, &self.path).map_err(|source| Error::Io {
+                path: self.path.clone(),
+                context: format!("rename {} into place", temp.display()),
+                source,
+            })?;
+        }
+        Ok(())
+    }
+
+    /// Flush, close and (for [`Writer::create`]) move the file to its final name.
+    pub fn finish(mut self) -> Result<()> {
+        self.file().flush().at(&self.path, || "flush".into())?;
+        let file = self.file.take().expect("file is open until finish");
+        file.close().at(&self.path, || "close".into())?;
+        self.move_into_place()
+    }
+}
+
+impl Drop for Writer {
+    fn drop(&mut self) {
+        // An unfinished whole file, or a series that never committed a step, must not appear
+        // under its final name, and its temporary must not linger.
+        if let Some(temp) = self.temp.take() {
+            drop(self.file.take());
+            let _ = std::fs::remove_file(temp);
+        }
+    }
+}
+
+/// One step being written; becomes visible as `Step#N` on [`StepWriter::commit`].
+pub struct StepWriter<'w> {
+    writer: &'w mut Writer,
+    group: hdf5::Group,
+    index: u64,
+    partial_name: String,
+    final_name: String,
+    lengths: Vec<(String, usize)>,
+    open_datasets: Rc<Cell<usize>>,
+    committed: bool,
+}
+
+impl StepWriter<'_> {
+    /// The step index this writer fills.
+    pub fn index(&self) -> u64 {
+        self.index
+    }
+
+    /// Set a step attribute (replacing one of the same name).
+    pub fn set_attr(&mut self, name: &str, value: impl Into<AttrValue>) -> Result<()> {
+        write_attr(&self.writer.path, &self.group, name, &value.into())
+    }
+
+    fn new_dataset<T: Element>(&mut self, name: &str, len: usize) -> Result<hdf5::Dataset> {
+        if self.lengths.iter().any(|(n, _)| n == name) {
+            return Err(Error::Usage {
+                path: self.writer.path.clone(),
+                message: format!("{}: dataset `{name}` written twice", self.final_name),
+            });
+        }
+        let options = self.writer.options;
+        let mut builder = self.group.new_dataset::<T>().shape(len);
+        if len > 0 {
+            builder = builder.chunk(options.chunk_len.clamp(1, len));
+            if let Some(level) = options.deflate {
+                builder = builder.deflate(level);
+            }
+        }
+        let dataset = builder.create(name).at(&self.writer.path, || {
+            format!("{}: create `{name}`", self.final_name)
+        })?;
+        self.lengths.push((name.to_string(), len));
+        Ok(dataset)
+    }
+
+    /// Write a whole 1-D dataset.
+    pub fn write<T: Element>(&mut self, name: &str, data: &[T]) -> Result<()> {
+        let dataset = self.new_dataset::<T>(name, data.len())?;
+        if !data.is_empty() {
+            dataset.write_raw(data).at(&self.writer.path, || {
+                format!("{}: write `{name}`", self.final_name)
+            })?;
+        }
+        Ok(())
+    }
+
+    /// A 1-D dataset of `len` elements filled by consecutive [`DatasetWriter::append`] calls,
+    /// so a column never has to be in memory whole.
+    pub fn create_dataset<T: Element>(
+        &mut self,
+        name: &str,
+        len: usize,
+    ) -> Result<DatasetWriter<T>> {
+        let dataset = self.new_dataset::<T>(name, len)?;
+        self.open_datasets.set(self.open_datasets.get() + 1);
+        Ok(DatasetWriter {
+            dataset,
+            path: self.writer.path.clone(),
+            label: format!("{}: `{name}`", self.final_name),
+            written: 0,
+            len,
+            open_datasets: Rc::clone(&self.open_datasets),
+            _element: std::marker::PhantomData,
+        })
+    }
+
+    /// Finish the step: all datasets must have equal length and be completely written. The
+    /// group is then moved to `Step#N` and the file flushed.
+    pub fn commit(mut self) -> Result<()> {
+        let path = self.writer.path.clone();
+        if self.open_datasets.get() > 0 {
+            return Err(Error::Usage {
+                path,
+                message: format!("{}: a streamed dataset was not finished", self.final_name),
+            });
+        }
+        if let Some((first, first_len)) = self.lengths.first() {
+            if let Some((other, other_len)) = self.lengths.iter().find(|(_, l)| l != first_len) {
+                return Err(Error::LengthMismatch {
+                    path,
+                    step: self.index,
+                    first: first.clone(),
+                    first_len: *first_len,
+                    other: other.clone(),
+                    other_len: *other_len,
+                });
+            }
+        }
+        self.writer
+            .file()
+            .relink(&self.partial_name, &self.final_name)
+            .at(&path, || format!("publish `{}`", self.final_name))?;
+        self.committed = true;
+        self.writer.publish()
+    }
+}
+
+impl Drop for StepWriter<'_> {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = self.writer.file().unlink(&self.partial_name);
+        }
+    }
+}
+
+/// A dataset filled piece by piece; see [`StepWriter::create_dataset`].
+pub struct DatasetWriter<T: Element> {
+    dataset: hdf5::Dataset,
+    path: PathBuf,
+    label: String,
+    written: usize,
+    len: usize,
+    open_datasets: Rc<Cell<usize>>,
+    _element: std::marker::PhantomData<T>,
+}
+
+impl<T: Element> DatasetWriter<T> {
+    /// Write the next `data.len()` elements.
+    pub fn append(&mut self, data: &[T]) -> Result<()> {
+        let end = self.written + data.len();
+        if end > self.len {
+            return Err(Error::Usage {
+                path: self.path.clone(),
+                message: format!(
+                    "{}: {} elements appended to a dataset of {}",
+                    self.label, end, self.len
+                ),
+            });
+        }
+        if !data.is_empty() {
+            self.dataset
+                .write_slice(data, self.written..end)
+                .at(&self.path, || format!("{}: write", self.label))?;
+        }
+        self.written = end;
+        Ok(())
+    }
+
+    /// Check that exactly the declared number of elements was written.
+    pub fn finish(self) -> Result<()> {
+        if self.written != self.len {
+            return Err(Error::Usage {
+                path: self.path.clone(),
+                message: format!(
+                    "{}: {} of {} elements written",
+                    self.label, self.written, self.len
+                ),
+            });
+        }
+        self.open_datasets.set(self.open_datasets.get() - 1);
+        Ok(())
+    }
+}

@@ -1,0 +1,85 @@
+//! The `h5part` command: its output format is an interface other tools rely on.
+
+mod common;
+
+use std::process::Command;
+
+use common::write_file;
+
+fn h5part(args: &[&std::ffi::OsStr]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_h5part"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn inspect_lists_steps_in_numeric_order_with_phase_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_file(&dir.path().join("run.h5part"), &[10, 9], 300, 4, 0);
+    let out = h5part(&["inspect".as_ref(), path.as_os_str()]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let step_lines: Vec<&str> = text.lines().filter(|l| l.starts_with("Step#")).collect();
+    assert_eq!(step_lines.len(), 2, "{text}");
+    assert!(step_lines[0].starts_with("Step#9 TimeValue=0.9"), "{text}");
+    assert!(
+        step_lines[1].starts_with("Step#10 TimeValue=1 particles=300"),
+        "{text}"
+    );
+    // The per-phase counts add up to the particle count.
+    let counts: usize = step_lines[1]
+        .split_whitespace()
+        .filter(|w| w.starts_with("phase"))
+        .map(|w| w.split('=').nth(1).unwrap().parse::<usize>().unwrap())
+        .sum();
+    assert_eq!(counts, 300);
+    assert!(
+        text.contains("dataset phase u8 [300]") && text.contains("dataset id u64 [300]"),
+        "{text}"
+    );
+}
+
+#[test]
+fn merge_then_inspect() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = write_file(&dir.path().join("a.h5part"), &[0], 30, 1, 0);
+    let b = write_file(&dir.path().join("b.h5part"), &[0], 12, 2, 30);
+    let out = dir.path().join("m.h5part");
+    let status = h5part(&[
+        "merge".as_ref(),
+        out.as_os_str(),
+        a.as_os_str(),
+        b.as_os_str(),
+    ]);
+    assert!(status.status.success(), "{status:?}");
+    let text = String::from_utf8(h5part(&["inspect".as_ref(), out.as_os_str()]).stdout).unwrap();
+    assert!(text.contains("Step#0 TimeValue=0 particles=42"), "{text}");
+}
+
+#[test]
+fn bad_input_exits_nonzero_with_one_line_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let junk = dir.path().join("junk.h5part");
+    std::fs::write(&junk, b"not hdf5 at all").unwrap();
+    for args in [
+        vec!["inspect".as_ref(), junk.as_os_str()],
+        vec!["inspect".as_ref(), "/nonexistent.h5part".as_ref()],
+        vec![
+            "merge".as_ref(),
+            dir.path().join("o.h5part").as_os_str(),
+            junk.as_os_str(),
+        ],
+    ] {
+        let out = h5part(&args);
+        assert!(!out.status.success());
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.starts_with("h5part: error: ") && err.contains(".h5part"),
+            "{err}"
+        );
+        assert!(!err.contains("panicked"));
+    }
+    assert!(!dir.path().join("o.h5part").exists());
+}
