@@ -15,7 +15,10 @@ fn main() -> anyhow::Result<()> {
     writer.set_attr("case", "sample-disc-2d")?;
     writer.set_attr("dimension", 2u64)?;
     writer.set_attr("dx", dx)?;
-    writer.set_attr("phase_names", vec!["gas".to_string(), "liquid".into(), "wall".into()])?;
+    writer.set_attr(
+        "phase_names",
+        vec!["gas".to_string(), "liquid".into(), "wall".into()],
+    )?;
     writer.set_attr("phase_rest_density", vec![1.0, 770.0, 770.0])?;
     for k in 0..5u64 {
         let t = 0.1 * k as f64;
@@ -40,7 +43,10 @@ fn main() -> anyhow::Result<()> {
         step.write("vx", &vec![0.0; count])?;
         step.write("vy", &vy)?;
         step.write("vz", &vec![0.0; count])?;
-        let rho: Vec<f64> = phase.iter().map(|&p| if p == 0 { 1.0 } else { 770.0 }).collect();
+        let rho: Vec<f64> = phase
+            .iter()
+            .map(|&p| if p == 0 { 1.0 } else { 770.0 })
+            .collect();
         step.write("m", &rho.iter().map(|r| r * dx * dx).collect::<Vec<_>>())?;
         step.write("rho", &rho)?;
         step.write("phase", &phase)?;
