@@ -1,0 +1,502 @@
+//! Connected-component labelling (friends-of-friends) of a particle cloud.
+//!
+//! Two particles are linked when their minimum-image distance is *strictly* less than the link
+//! length; droplets are the connected components of that graph.
+//!
+//! The fast path ([`label_clusters`]):
+//! 1. wrap coordinates into the periodic box and sort the particles along a Morton curve, so
+//!    that contiguous index ranges are compact regions of space;
+//! 2. build one `kiddo` immutable kd-tree over the sorted points;
+//! 3. split the index range into blocks (a few per rayon thread); each thread runs radius
+//!    queries for its block's particles and unions links whose both ends are in the block in its
+//!    own slice of the global union–find (union by rank, path compression), and collects the
+//!    links that leave the block;
+//! 4. union the collected cross-block links sequentially, then number the components.
+//!
+//! Periodic axes: a particle within the link length of a periodic face also queries the tree
+//! at its image shifted by ± the period; the kd-tree only proposes candidates (radius enlarged
+//! by a relative 1e-9) and [`crate::math::distance2`], exactly antisymmetric, makes the final
+//! decision. The brute-force twin uses the same decision function on all pairs, so both agree
+//! exactly, not just up to round-off. A period must exceed twice the link length.
+//!
+//! Labels are deterministic: clusters are numbered 0, 1, … by particle count (largest first),
+//! ties by the smallest particle id (the index in the input when no ids are given), then by the
+//! smallest input index.
+
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use rayon::prelude::*;
+
+use crate::math::{distance2, Dim, Periodic, Real, AXIS_NAMES};
+use crate::union_find::UnionFind;
+
+/// Relative enlargement of the kd-tree query radius; the exact test follows.
+const CANDIDATE_SLACK: Real = 1e-9;
+
+/// Borrowed positions, structure of arrays. `z` is ignored (and may be empty) in 2D.
+#[derive(Clone, Copy, Debug)]
+pub struct Positions<'a> {
+    pub dim: Dim,
+    pub x: &'a [Real],
+    pub y: &'a [Real],
+    pub z: &'a [Real],
+}
+
+impl Positions<'_> {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    fn axes(&self) -> [&[Real]; 3] {
+        [self.x, self.y, self.z]
+    }
+
+    /// Point `i` with periodic coordinates wrapped into their box.
+    #[inline]
+    pub(crate) fn point<const K: usize>(&self, periodic: &Periodic, i: usize) -> [Real; K] {
+        let axes = self.axes();
+        std::array::from_fn(|a| periodic.wrap(a, axes[a][i]))
+    }
+}
+
+/// Parameters of the labelling.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CclParams {
+    /// Absolute link length (the CLI's `--link` × dx): linked when strictly closer than this.
+    pub link_length: Real,
+    /// Periodic axes of the domain.
+    pub periodic: Periodic,
+}
+
+/// Result of a labelling: a label per particle (input order) and per-label summaries.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Clusters {
+    /// `labels[i]` is the droplet number of particle `i`, `0..count()`.
+    pub labels: Vec<u32>,
+    /// Particle count per label (non-increasing).
+    pub sizes: Vec<u32>,
+    /// Smallest particle id per label.
+    pub min_particle_id: Vec<u64>,
+}
+
+impl Clusters {
+    /// Number of clusters.
+    pub fn count(&self) -> usize {
+        self.sizes.len()
+    }
+}
+
+/// Invalid input to the labelling.
+#[derive(Debug, thiserror::Error)]
+pub enum CclError {
+    #[error("position arrays differ in length: x {x}, y {y}, z {z}")]
+    LengthMismatch { x: usize, y: usize, z: usize },
+    #[error("{ids} particle ids for {particles} particles")]
+    IdLengthMismatch { ids: usize, particles: usize },
+    #[error("non-finite coordinate {axis} = {value} at particle index {index}")]
+    NonFinite {
+        axis: &'static str,
+        index: usize,
+        value: Real,
+    },
+    #[error("link length must be positive and finite, got {0}")]
+    BadLink(Real),
+    #[error(
+        "periodic axis {axis}: period {period} must be positive and exceed twice the link length {link}"
+    )]
+    PeriodTooShort {
+        axis: &'static str,
+        period: Real,
+        link: Real,
+    },
+    #[error("{0} particles exceed the 2^32 - 1 the labelling indexes")]
+    TooMany(usize),
+}
+
+/// Labels the clusters of `positions` (kd-tree + parallel union–find). `particle_ids`, when
+/// given, break ties between equally large clusters.
+pub fn label_clusters(
+    positions: &Positions<'_>,
+    particle_ids: Option<&[u64]>,
+    params: &CclParams,
+) -> Result<Clusters, CclError> {
+    validate(positions, particle_ids, params)?;
+    let (components, count) = match positions.dim {
+        Dim::Two => components_kdtree::<2>(positions, params),
+        Dim::Three => components_kdtree::<3>(positions, params),
+    };
+    Ok(order_clusters(components, count, particle_ids, 0))
+}
+
+/// The brute-force twin of [`label_clusters`]: every pair tested, O(n²). For tests.
+pub fn label_clusters_brute_force(
+    positions: &Positions<'_>,
+    particle_ids: Option<&[u64]>,
+    params: &CclParams,
+) -> Result<Clusters, CclError> {
+    validate(positions, particle_ids, params)?;
+    let (components, count) = match positions.dim {
+        Dim::Two => components_brute::<2>(positions, params),
+        Dim::Three => components_brute::<3>(positions, params),
+    };
+    Ok(order_clusters(components, count, particle_ids, 0))
+}
+
+pub(crate) fn validate(
+    positions: &Positions<'_>,
+    particle_ids: Option<&[u64]>,
+    params: &CclParams,
+) -> Result<(), CclError> {
+    let n = positions.len();
+    let needs_z = positions.dim == Dim::Three;
+    if positions.y.len() != n || (needs_z && positions.z.len() != n) {
+        return Err(CclError::LengthMismatch {
+            x: n,
+            y: positions.y.len(),
+            z: positions.z.len(),
+        });
+    }
+    if let Some(ids) = particle_ids {
+        if ids.len() != n {
+            return Err(CclError::IdLengthMismatch {
+                ids: ids.len(),
+                particles: n,
+            });
+        }
+    }
+    if n >= u32::MAX as usize {
+        return Err(CclError::TooMany(n));
+    }
+    let link = params.link_length;
+    if !(link.is_finite() && link > 0.0) {
+        return Err(CclError::BadLink(link));
+    }
+    for (a, axis) in positions.axes()[..positions.dim.count()].iter().enumerate() {
+        if let Some(index) = axis.iter().position(|v| !v.is_finite()) {
+            return Err(CclError::NonFinite {
+                axis: AXIS_NAMES[a],
+                index,
+                value: axis[index],
+            });
+        }
+    }
+    for (a, bounds) in params.periodic.axes[..positions.dim.count()]
+        .iter()
+        .enumerate()
+    {
+        if let Some((lo, hi)) = *bounds {
+            let period = hi - lo;
+            if !(period.is_finite() && period > 2.0 * link) {
+                return Err(CclError::PeriodTooShort {
+                    axis: AXIS_NAMES[a],
+                    period,
+                    link,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Sort keys of each component, accumulated by whoever knows the members.
+pub(crate) struct ClusterKeys {
+    pub size: Vec<u32>,
+    pub min_id: Vec<u64>,
+    pub min_index: Vec<u64>,
+}
+
+impl ClusterKeys {
+    pub(crate) fn new(count: usize) -> ClusterKeys {
+        ClusterKeys {
+            size: vec![0; count],
+            min_id: vec![u64::MAX; count],
+            min_index: vec![u64::MAX; count],
+        }
+    }
+
+    #[inline]
+    pub(crate) fn add(&mut self, component: u32, particle_id: u64, index: u64) {
+        let c = component as usize;
+        self.size[c] += 1;
+        self.min_id[c] = self.min_id[c].min(particle_id);
+        self.min_index[c] = self.min_index[c].min(index);
+    }
+
+    /// Label of each component: by size (descending), smallest id, smallest index.
+    pub(crate) fn ranking(&self) -> Vec<u32> {
+        let mut by_rank: Vec<u32> = (0..self.size.len() as u32).collect();
+        by_rank.sort_unstable_by_key(|&c| {
+            let c = c as usize;
+            (
+                std::cmp::Reverse(self.size[c]),
+                self.min_id[c],
+                self.min_index[c],
+            )
+        });
+        let mut label = vec![0u32; by_rank.len()];
+        for (rank, &c) in by_rank.iter().enumerate() {
+            label[c as usize] = rank as u32;
+        }
+        label
+    }
+
+    /// Sizes and smallest ids in label order.
+    pub(crate) fn summaries(&self, ranking: &[u32]) -> (Vec<u32>, Vec<u64>) {
+        let mut sizes = vec![0; ranking.len()];
+        let mut ids = vec![0; ranking.len()];
+        for (c, &l) in ranking.iter().enumerate() {
+            sizes[l as usize] = self.size[c];
+            ids[l as usize] = self.min_id[c];
+        }
+        (sizes, ids)
+    }
+}
+
+/// Deterministic labels from an arbitrary component numbering. `index_offset` is added to the
+/// input index of each element (global index of a piece of a larger selection).
+pub(crate) fn order_clusters(
+    mut components: Vec<u32>,
+    count: usize,
+    particle_ids: Option<&[u64]>,
+    index_offset: u64,
+) -> Clusters {
+    let mut keys = ClusterKeys::new(count);
+    for (i, &c) in components.iter().enumerate() {
+        let index = index_offset + i as u64;
+        let id = particle_ids.map_or(index, |ids| ids[i]);
+        keys.add(c, id, index);
+    }
+    let ranking = keys.ranking();
+    let (sizes, min_particle_id) = keys.summaries(&ranking);
+    for c in components.iter_mut() {
+        *c = ranking[*c as usize];
+    }
+    Clusters {
+        labels: components,
+        sizes,
+        min_particle_id,
+    }
+}
+
+/// Component number per input particle (arbitrary numbering) and the count, via the kd-tree.
+pub(crate) fn components_kdtree<const K: usize>(
+    positions: &Positions<'_>,
+    params: &CclParams,
+) -> (Vec<u32>, usize) {
+    let n = positions.len();
+    if n == 0 {
+        return (Vec::new(), 0);
+    }
+    let periodic = &params.periodic;
+    let order = morton_order::<K>(positions, periodic);
+    let sorted: Vec<[Real; K]> = order
+        .par_iter()
+        .map(|&i| positions.point::<K>(periodic, i as usize))
+        .collect();
+    let tree: ImmutableKdTree<Real, K> =
+        ImmutableKdTree::new_from_slice(&sorted).expect("u32 items cover < 2^32 - 1 particles");
+
+    let lengths = periodic.lengths::<K>();
+    let link = params.link_length;
+    let r2 = link * link;
+    let r2_candidates = r2 * (1.0 + CANDIDATE_SLACK);
+    let mut forest = UnionFind::new(n);
+    let blocks_per_thread = 4;
+    let block_len = n
+        .div_ceil(rayon::current_num_threads() * blocks_per_thread)
+        .max(256);
+    let cross_links: Vec<Vec<(u32, u32)>> = forest
+        .blocks_mut(block_len)
+        .into_par_iter()
+        .map(|mut block| {
+            let range = block.range();
+            let mut cross = Vec::new();
+            let mut images = Images::<K>::default();
+            for k in range.clone() {
+                let p = &sorted[k as usize];
+                images.fill(p, periodic, link);
+                for q in images.as_slice() {
+                    tree.query(q)
+                        .within::<SquaredEuclidean<Real>>(r2_candidates)
+                        .unsorted()
+                        .visit(|hit| {
+                            let j = hit.item;
+                            if j <= k || distance2(p, &sorted[j as usize], &lengths) >= r2 {
+                                return;
+                            }
+                            if range.contains(&j) {
+                                block.union(k, j);
+                            } else {
+                                cross.push((k, j));
+                            }
+                        });
+                }
+            }
+            cross
+        })
+        .collect();
+    drop(tree);
+    drop(sorted);
+    for links in cross_links {
+        for (a, b) in links {
+            forest.union(a, b);
+        }
+    }
+    let (in_sorted_order, count) = forest.into_components();
+    let mut components = vec![0u32; n];
+    for (k, &i) in order.iter().enumerate() {
+        components[i as usize] = in_sorted_order[k];
+    }
+    (components, count)
+}
+
+/// Component number per particle by testing all pairs.
+fn components_brute<const K: usize>(
+    positions: &Positions<'_>,
+    params: &CclParams,
+) -> (Vec<u32>, usize) {
+    let n = positions.len();
+    let periodic = &params.periodic;
+    let points: Vec<[Real; K]> = (0..n).map(|i| positions.point::<K>(periodic, i)).collect();
+    let lengths = periodic.lengths::<K>();
+    let r2 = params.link_length * params.link_length;
+    let mut forest = UnionFind::new(n);
+    for i in 0..n {
+        for j in i + 1..n {
+            if distance2(&points[i], &points[j], &lengths) < r2 {
+                forest.union(i as u32, j as u32);
+            }
+        }
+    }
+    forest.into_components()
+}
+
+/// The query point and its periodic images that can reach across a face (up to 3^K).
+struct Images<const K: usize> {
+    points: [[Real; K]; 27],
+    len: usize,
+}
+
+impl<const K: usize> Default for Images<K> {
+    fn default() -> Self {
+        Images {
+            points: [[0.0; K]; 27],
+            len: 0,
+        }
+    }
+}
+
+impl<const K: usize> Images<K> {
+    fn fill(&mut self, p: &[Real; K], periodic: &Periodic, link: Real) {
+        self.points[0] = *p;
+        self.len = 1;
+        // Generous margin: the exact test decides, this only must not miss an image.
+        let reach = link * (1.0 + 1e-6);
+        for a in 0..K {
+            let Some((lo, hi)) = periodic.axes[a] else {
+                continue;
+            };
+            let period = hi - lo;
+            let mut shifts = [0.0; 2];
+            let mut n_shifts = 0;
+            if p[a] < lo + reach {
+                shifts[n_shifts] = period;
+                n_shifts += 1;
+            }
+            if p[a] > hi - reach {
+                shifts[n_shifts] = -period;
+                n_shifts += 1;
+            }
+            let existing = self.len;
+            for &s in &shifts[..n_shifts] {
+                for e in 0..existing {
+                    let mut q = self.points[e];
+                    q[a] += s;
+                    self.points[self.len] = q;
+                    self.len += 1;
+                }
+            }
+        }
+    }
+
+    fn as_slice(&self) -> &[[Real; K]] {
+        &self.points[..self.len]
+    }
+}
+
+/// Particle indices sorted along a Morton (Z-order) curve over the bounding box.
+fn morton_order<const K: usize>(positions: &Positions<'_>, periodic: &Periodic) -> Vec<u32> {
+    let n = positions.len();
+    let (lo, hi) = (0..n)
+        .into_par_iter()
+        .fold(
+            || ([Real::INFINITY; K], [Real::NEG_INFINITY; K]),
+            |(mut lo, mut hi), i| {
+                let p = positions.point::<K>(periodic, i);
+                for a in 0..K {
+                    lo[a] = lo[a].min(p[a]);
+                    hi[a] = hi[a].max(p[a]);
+                }
+                (lo, hi)
+            },
+        )
+        .reduce(
+            || ([Real::INFINITY; K], [Real::NEG_INFINITY; K]),
+            |(mut l1, mut h1), (l2, h2)| {
+                for a in 0..K {
+                    l1[a] = l1[a].min(l2[a]);
+                    h1[a] = h1[a].max(h2[a]);
+                }
+                (l1, h1)
+            },
+        );
+    let bits = if K == 2 { 32 } else { 21 };
+    let cells = ((1u64 << bits) - 1) as Real;
+    let scale: [Real; K] = std::array::from_fn(|a| {
+        let extent = hi[a] - lo[a];
+        if extent > 0.0 {
+            cells / extent
+        } else {
+            0.0
+        }
+    });
+    let mut keyed: Vec<(u64, u32)> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let p = positions.point::<K>(periodic, i);
+            let mut code = 0u64;
+            for a in 0..K {
+                let cell = ((p[a] - lo[a]) * scale[a]) as u64;
+                code |= if K == 2 { spread2(cell) } else { spread3(cell) } << a;
+            }
+            (code, i as u32)
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    keyed.into_iter().map(|(_, i)| i).collect()
+}
+
+/// Spreads the low 21 bits of `v` to every third bit.
+fn spread3(v: u64) -> u64 {
+    let mut x = v & 0x1f_ffff;
+    x = (x | (x << 32)) & 0x001f_0000_0000_ffff;
+    x = (x | (x << 16)) & 0x001f_0000_ff00_00ff;
+    x = (x | (x << 8)) & 0x100f_00f0_0f00_f00f;
+    x = (x | (x << 4)) & 0x10c3_0c30_c30c_30c3;
+    x = (x | (x << 2)) & 0x1249_2492_4924_9249;
+    x
+}
+
+/// Spreads the low 32 bits of `v` to every second bit.
+fn spread2(v: u64) -> u64 {
+    let mut x = v & 0xffff_ffff;
+    x = (x | (x << 16)) & 0x0000_ffff_0000_ffff;
+    x = (x | (x << 8)) & 0x00ff_00ff_00ff_00ff;
+    x = (x | (x << 4)) & 0x0f0f_0f0f_0f0f_0f0f;
+    x = (x | (x << 2)) & 0x3333_3333_3333_3333;
+    x = (x | (x << 1)) & 0x5555_5555_5555_5555;
+    x
+}
