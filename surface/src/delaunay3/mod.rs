@@ -1,0 +1,386 @@
+//! 3D Delaunay tetrahedralization: incremental Bowyer–Watson insertion in BRIO/Hilbert order.
+//!
+//! Layout: flat arrays of tetrahedra (`tets[t]` = four vertex indices, positively oriented) and
+//! neighbours (`nbrs[t][i]` = `4·u + j`: tetrahedron `u` lies across the face opposite vertex
+//! `i` of `t`, and `t` is across face `j` of `u`), no per-tetrahedron allocation. Point location
+//! walks from the last created tetrahedron; the cavity of a new point is found by a stack-based
+//! search with the perturbed in-sphere test, and refilled by a star of new tetrahedra whose
+//! mutual faces are linked through a small hash table keyed by the cavity-boundary edge.
+//!
+//! Choices the issue leaves open:
+//! - Unboundedness is handled by an enclosing super-tetrahedron (four extra vertices far
+//!   outside the points, indices `n..n+4`) instead of a vertex at infinity. The result is the
+//!   exact (perturbed) Delaunay triangulation of the points plus those four; every tetrahedron
+//!   of input points in it is Delaunay for the input alone, and every Delaunay tetrahedron of the
+//!   input whose circumsphere avoids the far vertices (all the small ones an α-shape keeps) is in
+//!   it. The convex-hull layer of the input may differ from the true hull triangulation.
+//! - Degeneracies are resolved by symbolic perturbation ordered by vertex index (see
+//!   [`predicates`]), so the triangulation depends only on coordinates and index order, never on
+//!   the insertion order: blocks that keep the global index order agree with the whole.
+//! - Exact duplicates are not inserted; [`Delaunay3::duplicate_of`] names the kept twin (the
+//!   lowest index).
+
+pub mod check;
+pub mod order;
+pub mod predicates;
+
+use crate::real::Point3;
+use crate::{Error, Result};
+use predicates::{in_sphere_sos, orient};
+
+/// Marker of an absent neighbour (the outside of the super-tetrahedron) or a dead slot.
+pub const NONE: u32 = u32::MAX;
+
+/// A Delaunay tetrahedralization of a point set (plus four enclosing super-vertices).
+pub struct Delaunay3 {
+    points: Vec<Point3>,
+    n: usize,
+    tets: Vec<[u32; 4]>,
+    nbrs: Vec<[u32; 4]>,
+    dup: Vec<u32>,
+}
+
+/// Scratch space of the insertion, reused across points.
+struct Scratch {
+    mark: Vec<u32>,
+    stamp: u32,
+    stack: Vec<u32>,
+    cavity: Vec<u32>,
+    /// Boundary facets: (new tetrahedron's vertices, index of the new point, outer neighbour).
+    boundary: Vec<([u32; 4], u8, u32)>,
+    free: Vec<u32>,
+    table: Vec<(u64, u32)>,
+    touched: Vec<usize>,
+    rng: u32,
+}
+
+const EMPTY_KEY: u64 = u64::MAX;
+
+impl Delaunay3 {
+    /// Triangulate `points`. Errors on non-finite coordinates or fewer than 4 distinct points.
+    pub fn new(points: &[Point3]) -> Result<Delaunay3> {
+        if let Some(i) = points.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+            return Err(Error::NonFinite { index: i });
+        }
+        let n = points.len();
+        if n >= (u32::MAX / 8) as usize {
+            return Err(Error::TooManyPoints { count: n });
+        }
+        let mut pts = points.to_vec();
+        pts.extend_from_slice(&super_vertices(points));
+        let mut d = Delaunay3 {
+            points: pts,
+            n,
+            tets: Vec::with_capacity(7 * n + 16),
+            nbrs: Vec::with_capacity(7 * n + 16),
+            dup: vec![NONE; n],
+        };
+        let s = n as u32;
+        d.tets.push([s, s + 1, s + 2, s + 3]);
+        d.nbrs.push([NONE; 4]);
+        let mut sc = Scratch {
+            mark: Vec::with_capacity(7 * n + 16),
+            stamp: 1,
+            stack: Vec::new(),
+            cavity: Vec::new(),
+            boundary: Vec::new(),
+            free: Vec::new(),
+            table: vec![(EMPTY_KEY, 0); 256],
+            touched: Vec::new(),
+            rng: 0x9e37_79b9,
+        };
+        sc.mark.push(0);
+        mark_duplicates(points, &mut d.dup);
+        let mut last = 0u32;
+        for &ip in &order::brio_hilbert(points) {
+            if d.dup[ip as usize] == NONE {
+                last = d.insert(ip, last, &mut sc);
+            }
+        }
+        let distinct = d.dup.iter().filter(|&&v| v == NONE).count();
+        if distinct < 4 {
+            return Err(Error::TooFewPoints { count: distinct });
+        }
+        Ok(d)
+    }
+
+    /// Number of input points (super-vertices excluded).
+    pub fn num_points(&self) -> usize {
+        self.n
+    }
+
+    /// Coordinates of vertex `v` (input points first, then the four super-vertices).
+    #[inline]
+    pub fn point(&self, v: u32) -> Point3 {
+        self.points[v as usize]
+    }
+
+    /// All vertex coordinates, super-vertices last.
+    pub fn points(&self) -> &[Point3] {
+        &self.points
+    }
+
+    /// `Some(j)` when input point `i` coincides with the inserted point `j`.
+    pub fn duplicate_of(&self, i: usize) -> Option<usize> {
+        (self.dup[i] != NONE).then(|| self.dup[i] as usize)
+    }
+
+    /// Number of tetrahedron slots (live and dead).
+    pub fn num_slots(&self) -> usize {
+        self.tets.len()
+    }
+
+    /// Whether slot `t` holds a tetrahedron.
+    #[inline]
+    pub fn is_live(&self, t: usize) -> bool {
+        self.tets[t][0] != NONE
+    }
+
+    /// Vertices of tetrahedron `t` (positively oriented).
+    #[inline]
+    pub fn tet(&self, t: usize) -> [u32; 4] {
+        self.tets[t]
+    }
+
+    /// Whether all four vertices of `t` are input points.
+    #[inline]
+    pub fn is_finite(&self, t: usize) -> bool {
+        let n = self.n as u32;
+        self.tets[t].iter().all(|&v| v < n)
+    }
+
+    /// Tetrahedron across the face opposite vertex `i` of `t` (None outside the super-tetrahedron).
+    #[inline]
+    pub fn neighbor(&self, t: usize, i: usize) -> Option<usize> {
+        let c = self.nbrs[t][i];
+        (c != NONE).then_some((c >> 2) as usize)
+    }
+
+    /// Indices of the live tetrahedra.
+    pub fn live_tets(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.tets.len()).filter(|&t| self.is_live(t))
+    }
+
+    #[inline(always)]
+    fn corners(&self, t: u32) -> [Point3; 4] {
+        let v = self.tets[t as usize];
+        [
+            self.points[v[0] as usize],
+            self.points[v[1] as usize],
+            self.points[v[2] as usize],
+            self.points[v[3] as usize],
+        ]
+    }
+
+    /// Visibility walk from `start` to a tetrahedron whose closure contains `p`.
+    fn locate(&self, p: Point3, start: u32, rng: &mut u32) -> u32 {
+        let mut t = start;
+        let mut from = NONE;
+        'walk: loop {
+            let c = self.corners(t);
+            *rng ^= *rng << 13;
+            *rng ^= *rng >> 17;
+            *rng ^= *rng << 5;
+            let s = (*rng & 3) as usize;
+            for k in 0..4 {
+                let i = (s + k) & 3;
+                let nb = self.nbrs[t as usize][i];
+                if nb == NONE || nb >> 2 == from {
+                    continue;
+                }
+                let mut r = c;
+                r[i] = p;
+                if orient(r[0], r[1], r[2], r[3]) < 0.0 {
+                    from = t;
+                    t = nb >> 2;
+                    continue 'walk;
+                }
+            }
+            return t;
+        }
+    }
+
+    fn insert(&mut self, ip: u32, last: u32, sc: &mut Scratch) -> u32 {
+        let p = self.points[ip as usize];
+        let t0 = self.locate(p, last, &mut sc.rng);
+        sc.stamp = sc.stamp.wrapping_add(2);
+        if sc.stamp < 2 {
+            sc.mark.iter_mut().for_each(|m| *m = 0);
+            sc.stamp = 2;
+        }
+        let (conflict, outside) = (sc.stamp, sc.stamp + 1);
+        sc.cavity.clear();
+        sc.boundary.clear();
+        sc.stack.clear();
+        sc.mark[t0 as usize] = conflict;
+        sc.cavity.push(t0);
+        sc.stack.push(t0);
+        while let Some(t) = sc.stack.pop() {
+            for i in 0..4 {
+                let code = self.nbrs[t as usize][i];
+                let is_boundary = if code == NONE {
+                    true
+                } else {
+                    let u = code >> 2;
+                    let m = sc.mark[u as usize];
+                    if m == conflict {
+                        false
+                    } else if m == outside {
+                        true
+                    } else if in_sphere_sos(self.corners(u), self.tets[u as usize], p, ip) {
+                        sc.mark[u as usize] = conflict;
+                        sc.cavity.push(u);
+                        sc.stack.push(u);
+                        false
+                    } else {
+                        sc.mark[u as usize] = outside;
+                        true
+                    }
+                };
+                if is_boundary {
+                    let mut v = self.tets[t as usize];
+                    v[i] = ip;
+                    sc.boundary.push((v, i as u8, code));
+                }
+            }
+        }
+        for &t in &sc.cavity {
+            self.tets[t as usize] = [NONE; 4];
+            sc.free.push(t);
+        }
+        let need = sc.boundary.len() * 4;
+        if sc.table.len() < need {
+            sc.table = vec![(EMPTY_KEY, 0); need.next_power_of_two()];
+        }
+        let mask = sc.table.len() - 1;
+        let mut newest = NONE;
+        for b in 0..sc.boundary.len() {
+            let (v, i, code) = sc.boundary[b];
+            let nt = match sc.free.pop() {
+                Some(t) => t,
+                None => {
+                    self.tets.push([NONE; 4]);
+                    self.nbrs.push([NONE; 4]);
+                    sc.mark.push(0);
+                    (self.tets.len() - 1) as u32
+                }
+            };
+            self.tets[nt as usize] = v;
+            let i = i as usize;
+            self.nbrs[nt as usize][i] = code;
+            if code != NONE {
+                self.nbrs[(code >> 2) as usize][(code & 3) as usize] = nt * 4 + i as u32;
+            }
+            for j in 0..4 {
+                if j == i {
+                    continue;
+                }
+                let (mut a, mut bb) = (NONE, NONE);
+                for k in 0..4 {
+                    if k != i && k != j {
+                        if a == NONE {
+                            a = v[k];
+                        } else {
+                            bb = v[k];
+                        }
+                    }
+                }
+                let key = ((a.min(bb) as u64) << 32) | a.max(bb) as u64;
+                let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 40) as usize & mask;
+                loop {
+                    let (k, val) = sc.table[h];
+                    if k == key {
+                        self.nbrs[nt as usize][j] = val;
+                        self.nbrs[(val >> 2) as usize][(val & 3) as usize] = nt * 4 + j as u32;
+                        sc.table[h].0 = EMPTY_KEY - 1;
+                        break;
+                    }
+                    if k == EMPTY_KEY {
+                        sc.table[h] = (key, nt * 4 + j as u32);
+                        sc.touched.push(h);
+                        break;
+                    }
+                    h = (h + 1) & mask;
+                }
+            }
+            newest = nt;
+        }
+        for &h in &sc.touched {
+            sc.table[h].0 = EMPTY_KEY;
+        }
+        sc.touched.clear();
+        newest
+    }
+}
+
+/// Point every exact duplicate at the lowest index with the same coordinates, so which twin
+/// is kept does not depend on the insertion order.
+fn mark_duplicates(points: &[Point3], dup: &mut [u32]) {
+    let mut idx: Vec<u32> = (0..points.len() as u32).collect();
+    let key = |i: &u32| {
+        let p = points[*i as usize];
+        (
+            p[0].to_bits() ^ p[1].to_bits().rotate_left(21) ^ p[2].to_bits().rotate_left(42),
+            *i,
+        )
+    };
+    idx.sort_unstable_by_key(key);
+    let mut k = 0;
+    while k < idx.len() {
+        let mut e = k + 1;
+        let h = key(&idx[k]).0;
+        while e < idx.len() && key(&idx[e]).0 == h {
+            e += 1;
+        }
+        // Within one hash run (almost always a single point) compare coordinates exactly.
+        for a in k..e {
+            let ia = idx[a] as usize;
+            if dup[ia] != NONE {
+                continue;
+            }
+            for b in a + 1..e {
+                let ib = idx[b] as usize;
+                if dup[ib] == NONE && points[ib] == points[ia] {
+                    dup[ib] = ia as u32;
+                }
+            }
+        }
+        k = e;
+    }
+}
+
+/// Four vertices of a tetrahedron far around the bounding box of `points`, positively oriented.
+fn super_vertices(points: &[Point3]) -> [Point3; 4] {
+    let mut lo = [0.0f64; 3];
+    let mut hi = [0.0f64; 3];
+    if let Some(p) = points.first() {
+        lo = *p;
+        hi = *p;
+    }
+    for p in points {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let c = [
+        0.5 * (lo[0] + hi[0]),
+        0.5 * (lo[1] + hi[1]),
+        0.5 * (lo[2] + hi[2]),
+    ];
+    let ext = (0..3).map(|k| hi[k] - lo[k]).fold(1.0, f64::max);
+    // Rounded to a power of two so the vertices are exact and the far corners of lattice input
+    // stay representable without rounding.
+    let r = (64.0 * ext).log2().ceil().exp2();
+    let dirs = [
+        [1.0, 1.0, 1.0],
+        [1.0, -1.0, -1.0],
+        [-1.0, 1.0, -1.0],
+        [-1.0, -1.0, 1.0],
+    ];
+    let mut s = dirs.map(|d| [c[0] + r * d[0], c[1] + r * d[1], c[2] + r * d[2]]);
+    if orient(s[0], s[1], s[2], s[3]) < 0.0 {
+        s.swap(0, 1);
+    }
+    s
+}
