@@ -30,7 +30,7 @@ use crate::math::{distance2, Dim, Periodic, Real, AXIS_NAMES};
 use crate::union_find::UnionFind;
 
 /// Relative enlargement of the kd-tree query radius; the exact test follows.
-const CANDIDATE_SLACK: Real = 1e-9;
+pub(crate) const CANDIDATE_SLACK: Real = 1e-9;
 
 /// Borrowed positions, structure of arrays. `z` is ignored (and may be empty) in 2D.
 #[derive(Clone, Copy, Debug)]
@@ -375,7 +375,7 @@ fn components_brute<const K: usize>(
 }
 
 /// The query point and its periodic images that can reach across a face (up to 3^K).
-struct Images<const K: usize> {
+pub(crate) struct Images<const K: usize> {
     points: [[Real; K]; 27],
     len: usize,
 }
@@ -390,7 +390,7 @@ impl<const K: usize> Default for Images<K> {
 }
 
 impl<const K: usize> Images<K> {
-    fn fill(&mut self, p: &[Real; K], periodic: &Periodic, link: Real) {
+    pub(crate) fn fill(&mut self, p: &[Real; K], periodic: &Periodic, link: Real) {
         self.points[0] = *p;
         self.len = 1;
         // Generous margin: the exact test decides, this only must not miss an image.
@@ -422,7 +422,7 @@ impl<const K: usize> Images<K> {
         }
     }
 
-    fn as_slice(&self) -> &[[Real; K]] {
+    pub(crate) fn as_slice(&self) -> &[[Real; K]] {
         &self.points[..self.len]
     }
 }

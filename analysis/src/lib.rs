@@ -7,12 +7,23 @@
 //! Entry points:
 //! - [`label_clusters`] (kd-tree friends-of-friends, parallel; brute-force twin
 //!   [`label_clusters_brute_force`]).
+//! - [`droplet_records`] (one [`DropletRecord`] per cluster) with [`wall_contact`];
+//!   [`write_csv`] / [`read_csv`] for droplet tables.
 
 pub mod ccl;
+pub mod csv;
+pub mod eigen;
 pub mod math;
+pub mod particles;
+pub mod records;
 pub mod union_find;
 
 pub use ccl::{
     label_clusters, label_clusters_brute_force, CclError, CclParams, Clusters, Positions,
 };
+pub use csv::{read_csv, write_csv, CsvError, CsvWriter, CSV_COLUMNS};
 pub use math::{Dim, Periodic, Real};
+pub use particles::ParticleSet;
+pub use records::{
+    droplet_records, wall_contact, wall_contact_brute_force, DropletRecord, RecordParams,
+};
