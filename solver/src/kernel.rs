@@ -1,0 +1,192 @@
+//! Smoothing kernels, chosen as a type parameter of the solver (never a run-time branch inside
+//! the pair loop).
+//!
+//! Both kernels are normalized in `D` dimensions. The pair loops need `W(r)` (density) and
+//! `F(r) = W'(r) / r` (forces: `∇W = F(r) r_ij`, and the viscous term `W' v_ij / r = F v_ij`), so
+//! the force pass never divides by `r`.
+
+use crate::math::Real;
+use std::f64::consts::PI;
+
+/// A radially symmetric smoothing kernel with compact support.
+pub trait Kernel<const D: usize>: Copy + Send + Sync + 'static {
+    /// Name in case files and file attributes.
+    const NAME: &'static str;
+    /// Default smoothing length in units of dx.
+    const DEFAULT_H_FACTOR: Real;
+    /// Support radius in units of h.
+    const SUPPORT: Real;
+    fn new(h: Real) -> Self;
+    fn h(&self) -> Real;
+    /// Cut-off radius (support) in length units.
+    fn cutoff(&self) -> Real {
+        Self::SUPPORT * self.h()
+    }
+    /// W(r) for 0 ≤ r; zero beyond the support.
+    fn w(&self, r: Real) -> Real;
+    /// W'(r) / r (≤ 0), finite at r → 0; zero beyond the support.
+    fn grad_factor(&self, r: Real) -> Real;
+}
+
+/// Wendland C2: W(q) = α_D (1 − q/2)⁴ (2q + 1), support 2h. Branch-free.
+#[derive(Clone, Copy, Debug)]
+pub struct Wendland {
+    h: Real,
+    inv_h: Real,
+    alpha: Real,
+    /// −5 α / h², the prefactor of W'/r.
+    grad_prefactor: Real,
+}
+
+impl<const D: usize> Kernel<D> for Wendland {
+    const NAME: &'static str = "wendland";
+    const DEFAULT_H_FACTOR: Real = 1.3;
+    const SUPPORT: Real = 2.0;
+
+    fn new(h: Real) -> Self {
+        let alpha = match D {
+            2 => 7.0 / (4.0 * PI * h * h),
+            3 => 21.0 / (16.0 * PI * h * h * h),
+            _ => panic!("dimension {D} is not supported"),
+        };
+        Wendland {
+            h,
+            inv_h: 1.0 / h,
+            alpha,
+            grad_prefactor: -5.0 * alpha / (h * h),
+        }
+    }
+
+    fn h(&self) -> Real {
+        self.h
+    }
+
+    #[inline(always)]
+    fn w(&self, r: Real) -> Real {
+        let q = r * self.inv_h;
+        let t = (1.0 - 0.5 * q).max(0.0);
+        let t2 = t * t;
+        self.alpha * t2 * t2 * (2.0 * q + 1.0)
+    }
+
+    #[inline(always)]
+    fn grad_factor(&self, r: Real) -> Real {
+        // d/dq[(1 − q/2)⁴ (2q + 1)] = −5 q (1 − q/2)³, so W'/r = −5 α (1 − q/2)³ / h².
+        let t = (1.0 - 0.5 * r * self.inv_h).max(0.0);
+        self.grad_prefactor * t * t * t
+    }
+}
+
+/// Quintic spline (Morris 1997): W(q) = α_D [(3−q)⁵₊ − 6(2−q)⁵₊ + 15(1−q)⁵₊], support 3h.
+#[derive(Clone, Copy, Debug)]
+pub struct Quintic {
+    h: Real,
+    inv_h: Real,
+    alpha: Real,
+}
+
+impl<const D: usize> Kernel<D> for Quintic {
+    const NAME: &'static str = "quintic";
+    const DEFAULT_H_FACTOR: Real = 1.0;
+    const SUPPORT: Real = 3.0;
+
+    fn new(h: Real) -> Self {
+        let alpha = match D {
+            2 => 7.0 / (478.0 * PI * h * h),
+            3 => 1.0 / (120.0 * PI * h * h * h),
+            _ => panic!("dimension {D} is not supported"),
+        };
+        Quintic {
+            h,
+            inv_h: 1.0 / h,
+            alpha,
+        }
+    }
+
+    fn h(&self) -> Real {
+        self.h
+    }
+
+    #[inline(always)]
+    fn w(&self, r: Real) -> Real {
+        let q = r * self.inv_h;
+        let a = (3.0 - q).max(0.0);
+        let b = (2.0 - q).max(0.0);
+        let c = (1.0 - q).max(0.0);
+        let p5 = |x: Real| {
+            let x2 = x * x;
+            x2 * x2 * x
+        };
+        self.alpha * (p5(a) - 6.0 * p5(b) + 15.0 * p5(c))
+    }
+
+    #[inline(always)]
+    fn grad_factor(&self, r: Real) -> Real {
+        let q = r * self.inv_h;
+        let a = (3.0 - q).max(0.0);
+        let b = (2.0 - q).max(0.0);
+        let c = (1.0 - q).max(0.0);
+        let p4 = |x: Real| {
+            let x2 = x * x;
+            x2 * x2
+        };
+        let dwdq = -5.0 * self.alpha * (p4(a) - 6.0 * p4(b) + 15.0 * p4(c));
+        // The bracket vanishes like q at q → 0, so W'/r stays finite; guard the 0/0 at r = 0.
+        if r > 0.0 {
+            dwdq * self.inv_h / r
+        } else {
+            0.0
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// ∫ W dV over the support by the midpoint rule in radius (exact geometry factor).
+    fn integral<const D: usize, K: Kernel<D>>(k: &K) -> Real {
+        let n = 200_000;
+        let rc = k.cutoff();
+        let dr = rc / n as Real;
+        (0..n)
+            .map(|i| {
+                let r = (i as Real + 0.5) * dr;
+                let shell = if D == 2 {
+                    2.0 * PI * r
+                } else {
+                    4.0 * PI * r * r
+                };
+                k.w(r) * shell * dr
+            })
+            .sum()
+    }
+
+    fn check_kernel<const D: usize, K: Kernel<D>>() {
+        let h = 0.37;
+        let k = K::new(h);
+        let s = integral::<D, K>(&k);
+        assert!((s - 1.0).abs() < 1e-9, "{} D={D}: ∫W = {s}", K::NAME);
+        for i in 1..100 {
+            let r = k.cutoff() * i as Real / 100.0;
+            let e = 1e-6 * h;
+            let fd = (k.w(r + e) - k.w(r - e)) / (2.0 * e);
+            let analytic = k.grad_factor(r) * r;
+            assert!(
+                (fd - analytic).abs() < 1e-6 * k.w(0.0) / h,
+                "{} D={D} r={r}: fd {fd} analytic {analytic}",
+                K::NAME
+            );
+        }
+        assert_eq!(k.w(k.cutoff() * 1.01), 0.0);
+        assert_eq!(k.grad_factor(k.cutoff() * 1.01), 0.0);
+    }
+
+    #[test]
+    fn kernels_are_normalized_and_derivatives_match_finite_differences() {
+        check_kernel::<2, Wendland>();
+        check_kernel::<3, Wendland>();
+        check_kernel::<2, Quintic>();
+        check_kernel::<3, Quintic>();
+    }
+}

@@ -1,0 +1,29 @@
+//! Hu & Adams (2006) number density σ_i = Σ_j W_ij, self included.
+
+use crate::kernel::Kernel;
+use crate::math::{norm2, sub, Real, Vector};
+use crate::pairs::PairList;
+
+/// σ for every particle touched by a fluid pair (owned walls and ghosts receive partial sums
+/// that later passes overwrite; writing them keeps the loop branch-free).
+pub fn number_density<const D: usize, K: Kernel<D>>(
+    kernel: &K,
+    pairs: &PairList,
+    pos: &[Vector<D>],
+    sigma: &mut [Real],
+) {
+    sigma.fill(kernel.w(0.0));
+    if pairs.symmetric {
+        for &[i, j] in &pairs.fluid {
+            let (i, j) = (i as usize, j as usize);
+            let w = kernel.w(norm2(&sub(&pos[i], &pos[j])).sqrt());
+            sigma[i] += w;
+            sigma[j] += w;
+        }
+    } else {
+        for &[i, j] in &pairs.fluid {
+            let (i, j) = (i as usize, j as usize);
+            sigma[i] += kernel.w(norm2(&sub(&pos[i], &pos[j])).sqrt());
+        }
+    }
+}

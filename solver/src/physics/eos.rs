@@ -1,0 +1,46 @@
+//! Tait equation of state per phase with a shared background pressure.
+
+use crate::math::Real;
+use crate::particles::{Phase, PhaseTable};
+
+/// Precomputed Tait constants of one phase.
+#[derive(Clone, Copy, Debug)]
+pub struct Tait {
+    pub p0: Real,
+    pub inv_rho0: Real,
+    pub gamma: Real,
+    /// γ as an integer when it is one (powi is much cheaper than powf).
+    pub gamma_int: Option<i32>,
+}
+
+impl Tait {
+    pub fn new(phase: &Phase) -> Tait {
+        let g = phase.gamma;
+        Tait {
+            p0: phase.tait_p0(),
+            inv_rho0: if phase.rest_density > 0.0 {
+                1.0 / phase.rest_density
+            } else {
+                0.0
+            },
+            gamma: g,
+            gamma_int: (g.fract() == 0.0 && g.abs() < 32.0).then_some(g as i32),
+        }
+    }
+
+    /// p(ρ) = p₀((ρ/ρ₀)^γ − 1) + p_b.
+    #[inline(always)]
+    pub fn pressure(&self, rho: Real, background: Real) -> Real {
+        let ratio = rho * self.inv_rho0;
+        let pw = match self.gamma_int {
+            Some(g) => ratio.powi(g),
+            None => ratio.powf(self.gamma),
+        };
+        self.p0 * (pw - 1.0) + background
+    }
+}
+
+/// The Tait constants of every phase slot (unused and wall slots get harmless zeros).
+pub fn tait_table(phases: &PhaseTable) -> Vec<Tait> {
+    phases.phases.iter().map(Tait::new).collect()
+}

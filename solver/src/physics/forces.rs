@@ -1,0 +1,119 @@
+//! Hu & Adams (2006) momentum equation with the harmonic-mean inter-particle viscosity:
+//! m_i dv_i/dt = Σ_j [ −(p_i/σ_i² + p_j/σ_j²) W'_ij e_ij + η̄_ij (1/σ_i² + 1/σ_j²) W'_ij v_ij / r_ij ]
+//! (+ surface tension in issue 4) + m_i g. With F = W'/r both terms are F times a vector, so the
+//! loop needs no division; each pair is evaluated once and applied ± when symmetric.
+
+use crate::kernel::Kernel;
+use crate::math::{norm2, sub, Real, Vector};
+use crate::pairs::PairList;
+use crate::particles::PhaseTable;
+
+/// η̄ for every ordered pair of phase slots; a fluid–wall pair uses the fluid's own viscosity
+/// (the no-slip wall shears the fluid at the fluid's viscosity).
+pub fn pair_viscosity_table(phases: &PhaseTable) -> Vec<Real> {
+    let n = phases.phases.len();
+    let mut t = vec![0.0; n * n];
+    for (a, pa) in phases.phases.iter().enumerate() {
+        for (b, pb) in phases.phases.iter().enumerate() {
+            let (ea, eb) = (pa.viscosity, pb.viscosity);
+            t[a * n + b] = match (pa.is_fluid(), pb.is_fluid()) {
+                (true, true) if ea + eb > 0.0 => 2.0 * ea * eb / (ea + eb),
+                (true, false) => ea,
+                (false, true) => eb,
+                _ => 0.0,
+            };
+        }
+    }
+    t
+}
+
+/// Per-particle factors p/σ² and 1/σ², filled for every particle before the force pass.
+#[derive(Clone, Debug, Default)]
+pub struct ForceFactors {
+    pub p_over_sigma2: Vec<Real>,
+    pub inv_sigma2: Vec<Real>,
+}
+
+impl ForceFactors {
+    pub fn update(&mut self, sigma: &[Real], p: &[Real]) {
+        self.p_over_sigma2.clear();
+        self.inv_sigma2.clear();
+        for (&s, &pp) in sigma.iter().zip(p) {
+            let inv = 1.0 / (s * s);
+            self.inv_sigma2.push(inv);
+            self.p_over_sigma2.push(pp * inv);
+        }
+    }
+}
+
+/// Accumulate the pair forces into `force` (zeroed here).
+pub fn pair_forces<const D: usize, K: Kernel<D>>(
+    kernel: &K,
+    pairs: &PairList,
+    pos: &[Vector<D>],
+    vel: &[Vector<D>],
+    phase: &[u8],
+    n_phases: usize,
+    eta_pair: &[Real],
+    factors: &ForceFactors,
+    force: &mut [Vector<D>],
+) {
+    force.fill([0.0; D]);
+    let ps2 = &factors.p_over_sigma2;
+    let is2 = &factors.inv_sigma2;
+    for &[i, j] in &pairs.fluid {
+        let (i, j) = (i as usize, j as usize);
+        let f = pair_force(kernel, i, j, pos, vel, phase, n_phases, eta_pair, ps2, is2);
+        for d in 0..D {
+            force[i][d] += f[d];
+        }
+        if pairs.symmetric {
+            for d in 0..D {
+                force[j][d] -= f[d];
+            }
+        }
+    }
+}
+
+/// The force of j on i, split into its pressure and viscous parts (used by the diagnosis).
+#[inline(always)]
+pub fn pair_force_parts<const D: usize, K: Kernel<D>>(
+    kernel: &K,
+    i: usize,
+    j: usize,
+    pos: &[Vector<D>],
+    vel: &[Vector<D>],
+    phase: &[u8],
+    n_phases: usize,
+    eta_pair: &[Real],
+    ps2: &[Real],
+    is2: &[Real],
+) -> (Vector<D>, Vector<D>) {
+    let rij = sub(&pos[i], &pos[j]);
+    let vij = sub(&vel[i], &vel[j]);
+    let f = kernel.grad_factor(norm2(&rij).sqrt());
+    let eta = eta_pair[phase[i] as usize * n_phases + phase[j] as usize];
+    let pt = -(ps2[i] + ps2[j]) * f;
+    let vt = eta * (is2[i] + is2[j]) * f;
+    (
+        std::array::from_fn(|d| pt * rij[d]),
+        std::array::from_fn(|d| vt * vij[d]),
+    )
+}
+
+#[inline(always)]
+fn pair_force<const D: usize, K: Kernel<D>>(
+    kernel: &K,
+    i: usize,
+    j: usize,
+    pos: &[Vector<D>],
+    vel: &[Vector<D>],
+    phase: &[u8],
+    n_phases: usize,
+    eta_pair: &[Real],
+    ps2: &[Real],
+    is2: &[Real],
+) -> Vector<D> {
+    let (a, b) = pair_force_parts(kernel, i, j, pos, vel, phase, n_phases, eta_pair, ps2, is2);
+    std::array::from_fn(|d| a[d] + b[d])
+}

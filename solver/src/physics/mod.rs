@@ -1,0 +1,39 @@
+//! The physics passes of a step (DESIGN.md §3), each a loop over the pair lists or the particles:
+//! number density ([`density`]), equation of state ([`eos`]), the generalized wall boundary
+//! condition ([`walls`]), momentum ([`forces`]) and the time-step limits ([`timestep`]).
+
+pub mod density;
+pub mod eos;
+pub mod forces;
+pub mod timestep;
+pub mod walls;
+
+use crate::math::{Real, Vector};
+
+/// Case-level physical parameters shared by the passes.
+#[derive(Clone, Debug)]
+pub struct PhysicsParams<const D: usize> {
+    /// Gravity plus any body force (an acceleration).
+    pub body_acceleration: Vector<D>,
+    /// Gravity is ramped smoothly from 0 over this time (0: applied at once).
+    pub gravity_ramp_time: Real,
+    /// Background pressure p_b of the Tait equations of state.
+    pub background_pressure: Real,
+    /// Pressures below this are clamped (free-surface flows use 0 to avoid tensile cohesion of
+    /// surface particles with truncated kernel support); `None` keeps negative pressures.
+    pub min_pressure: Option<Real>,
+    /// Volume of one wall particle (its lattice cell, dx^D); σ_w = 1 / V_w.
+    pub wall_volume: Real,
+}
+
+impl<const D: usize> PhysicsParams<D> {
+    /// Body acceleration at time `t` including the ramp ξ(t) = ½ (sin((t/T − ½)π) + 1).
+    pub fn body_acceleration_at(&self, t: Real) -> Vector<D> {
+        let xi = if self.gravity_ramp_time > 0.0 && t < self.gravity_ramp_time {
+            0.5 * ((t / self.gravity_ramp_time - 0.5) * std::f64::consts::PI).sin() + 0.5
+        } else {
+            1.0
+        };
+        std::array::from_fn(|d| self.body_acceleration[d] * xi)
+    }
+}

@@ -1,0 +1,352 @@
+//! The time loop of one rank: [`Simulation`] owns the particle state and the per-step scratch,
+//! and advances it by kick–drift–kick (velocity Verlet) with the density re-summed after the
+//! drift:
+//!
+//! 1. Δt from the current state; v += ½Δt a; x += Δt v (owned fluid only, walls are fixed);
+//! 2. wrap periodic axes, stop on particles that left the box;
+//! 3. compaction into cell order, periodic ghosts, cell list, pair lists;
+//! 4. σ, EOS, ghost refresh, wall boundary condition, ghost refresh, forces → a;
+//! 5. v += ½Δt a.
+//!
+//! The state after a step is exactly (x, v, a, m, phase, id, t, step), all of which an output
+//! step stores, so a restart continues bitwise identically.
+
+mod diagnose;
+mod timers;
+
+pub use diagnose::BlowUp;
+pub use timers::{Phase as TimerPhase, Timers};
+
+use crate::cells::{CellList, Compactor};
+use crate::grid::Grid;
+use crate::halo::add_periodic_ghosts;
+use crate::kernel::Kernel;
+use crate::math::{norm, norm2, Real, Vector};
+use crate::pairs::{
+    build_pairs, role_flags, PairList, PairOrder, Stencils, OWNED_FLUID, OWNED_WALL,
+};
+use crate::particles::{Particles, PhaseTable};
+use crate::physics::density::number_density;
+use crate::physics::eos::{tait_table, Tait};
+use crate::physics::forces::{pair_forces, pair_viscosity_table, ForceFactors};
+use crate::physics::timestep::{time_step, Limit, TimeStepFactors};
+use crate::physics::walls::{wall_boundary, WallSums};
+use crate::physics::PhysicsParams;
+
+/// The data-structure switches of the paper (each measurable by the benchmark).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Switches {
+    pub sorted: bool,
+    pub pairs: PairOrder,
+    pub symmetric: bool,
+}
+
+impl Default for Switches {
+    fn default() -> Self {
+        Switches {
+            sorted: true,
+            pairs: PairOrder::CubeCentred,
+            symmetric: true,
+        }
+    }
+}
+
+/// Integration settings.
+#[derive(Clone, Copy, Debug)]
+pub struct Integration {
+    pub factors: TimeStepFactors,
+    /// A Δt below this stops the run as a blow-up.
+    pub dt_floor: Real,
+}
+
+/// What one step did.
+#[derive(Clone, Copy, Debug)]
+pub struct StepInfo {
+    pub dt: Real,
+    pub limit: Limit,
+}
+
+/// Per-step scratch, reused so that a step allocates nothing once warmed up.
+#[derive(Debug, Default)]
+struct Workspace<const D: usize> {
+    compactor: Compactor<D>,
+    cells: CellList,
+    pairs: PairList,
+    flags: Vec<u8>,
+    walls: Vec<u32>,
+    factors: ForceFactors,
+    wall_sums: WallSums<D>,
+}
+
+/// One rank's simulation state with kernel `K` in `D` dimensions.
+#[derive(Debug)]
+pub struct Simulation<const D: usize, K: Kernel<D>> {
+    pub kernel: K,
+    pub grid: Grid<D>,
+    pub phases: PhaseTable,
+    pub physics: PhysicsParams<D>,
+    pub integration: Integration,
+    pub switches: Switches,
+    pub parts: Particles<D>,
+    pub time: Real,
+    pub step: u64,
+    pub timers: Timers,
+    tait: Vec<Tait>,
+    eta_pair: Vec<Real>,
+    stencils: Stencils<D>,
+    ws: Workspace<D>,
+}
+
+impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
+    /// A simulation of `parts` (owned particles only) at time `time` after `step` steps.
+    /// `acc` must hold the accelerations of the state (as written to an output step); use
+    /// [`Simulation::initialize`] for a fresh state instead.
+    pub fn new(
+        kernel: K,
+        grid: Grid<D>,
+        phases: PhaseTable,
+        physics: PhysicsParams<D>,
+        integration: Integration,
+        switches: Switches,
+        parts: Particles<D>,
+        time: Real,
+        step: u64,
+    ) -> Self {
+        let tait = tait_table(&phases);
+        let eta_pair = pair_viscosity_table(&phases);
+        Simulation {
+            kernel,
+            grid,
+            phases,
+            physics,
+            integration,
+            switches,
+            parts,
+            time,
+            step,
+            timers: Timers::default(),
+            tait,
+            eta_pair,
+            stencils: Stencils::default(),
+            ws: Workspace::default(),
+        }
+    }
+
+    /// Compute σ, p and the accelerations of the current positions (the start of a fresh run,
+    /// and the fields of a restart state for output).
+    pub fn initialize(&mut self) -> Result<(), BlowUp> {
+        self.update_forces()
+    }
+
+    /// Largest fluid speed.
+    pub fn max_speed(&self) -> Real {
+        let mut v2: Real = 0.0;
+        for i in 0..self.parts.n_real {
+            if self.phases.get(self.parts.phase[i]).is_fluid() {
+                v2 = v2.max(norm2(&self.parts.vel[i]));
+            }
+        }
+        v2.sqrt()
+    }
+
+    /// Largest relative density deviation |ρ/ρ₀ − 1| of the fluid particles.
+    pub fn max_density_error(&self) -> Real {
+        let mut e: Real = 0.0;
+        for i in 0..self.parts.n_real {
+            let ph = self.phases.get(self.parts.phase[i]);
+            if ph.is_fluid() {
+                e = e.max((self.parts.rho[i] / ph.rest_density - 1.0).abs());
+            }
+        }
+        e
+    }
+
+    /// The Δt the next step will take.
+    pub fn next_time_step(&self) -> (Real, Limit) {
+        time_step(
+            &self.integration.factors,
+            self.kernel.h(),
+            &self.phases,
+            self.max_speed(),
+            norm(&self.physics.body_acceleration),
+            0.0,
+        )
+    }
+
+    /// Advance one step.
+    pub fn step(&mut self) -> Result<StepInfo, BlowUp> {
+        let (dt, limit) = self.next_time_step();
+        if dt < self.integration.dt_floor || dt.is_nan() {
+            return Err(self.diagnose_time_step(dt, limit));
+        }
+        let t0 = self.timers.start();
+        let half = 0.5 * dt;
+        let n = self.parts.n_real;
+        for i in 0..n {
+            if self.phases.get(self.parts.phase[i]).is_fluid() {
+                let a = self.parts.acc[i];
+                let v = &mut self.parts.vel[i];
+                for d in 0..D {
+                    v[d] += half * a[d];
+                }
+                let v = *v;
+                let x = &mut self.parts.pos[i];
+                for d in 0..D {
+                    x[d] += dt * v[d];
+                }
+                self.grid.wrap(x);
+            }
+        }
+        for i in 0..n {
+            if !self.grid.contains(&self.parts.pos[i])
+                || !self.parts.pos[i].iter().all(|c| c.is_finite())
+            {
+                return Err(self.diagnose_escape(i));
+            }
+        }
+        self.timers.stop(TimerPhase::Integrate, t0);
+        self.time += dt;
+        self.step += 1;
+        self.update_forces()?;
+        let t0 = self.timers.start();
+        for i in 0..n {
+            if self.phases.get(self.parts.phase[i]).is_fluid() {
+                let a = self.parts.acc[i];
+                let v = &mut self.parts.vel[i];
+                for d in 0..D {
+                    v[d] += half * a[d];
+                }
+            }
+        }
+        self.timers.stop(TimerPhase::Integrate, t0);
+        Ok(StepInfo { dt, limit })
+    }
+
+    /// Steps 3–4 of the module doc: neighbours, density, pressure, walls, accelerations.
+    fn update_forces(&mut self) -> Result<(), BlowUp> {
+        let ws = &mut self.ws;
+        let parts = &mut self.parts;
+        let t0 = self.timers.start();
+        ws.compactor
+            .compact(parts, &self.grid, self.switches.sorted, &mut ws.cells);
+        self.timers.stop(TimerPhase::Compact, t0);
+
+        let t0 = self.timers.start();
+        add_periodic_ghosts(parts, &self.grid, &mut ws.cells);
+        ws.cells.build(self.grid.cell_count());
+        role_flags(parts, &self.phases, &mut ws.flags);
+        ws.walls.clear();
+        ws.walls
+            .extend((0..parts.n_real as u32).filter(|&i| ws.flags[i as usize] & OWNED_WALL != 0));
+        self.timers.stop(TimerPhase::CellList, t0);
+
+        let t0 = self.timers.start();
+        build_pairs(
+            &mut ws.pairs,
+            &parts.pos,
+            &ws.flags,
+            &ws.cells,
+            &self.grid,
+            &self.stencils,
+            self.kernel.cutoff(),
+            self.switches.pairs,
+            self.switches.symmetric,
+        );
+        self.timers.stop(TimerPhase::Pairs, t0);
+
+        let t0 = self.timers.start();
+        number_density(&self.kernel, &ws.pairs, &parts.pos, &mut parts.sigma);
+        let pb = self.physics.background_pressure;
+        for i in 0..parts.n_real {
+            if ws.flags[i] & OWNED_FLUID != 0 {
+                let ph = parts.phase[i] as usize;
+                let rho = parts.mass[i] * parts.sigma[i];
+                let mut p = self.tait[ph].pressure(rho, pb);
+                if let Some(m) = self.physics.min_pressure {
+                    p = p.max(m);
+                }
+                parts.rho[i] = rho;
+                parts.p[i] = p;
+            }
+        }
+        parts.update_ghosts();
+        self.timers.stop(TimerPhase::Density, t0);
+
+        let t0 = self.timers.start();
+        let g = self.physics.body_acceleration_at(self.time);
+        wall_boundary(
+            &self.kernel,
+            &ws.pairs,
+            &ws.walls,
+            &g,
+            pb,
+            self.physics.min_pressure,
+            self.physics.wall_volume,
+            &parts.pos,
+            &parts.mass,
+            &mut parts.vel,
+            &mut parts.rho,
+            &mut parts.p,
+            &mut parts.sigma,
+            &mut ws.wall_sums,
+        );
+        parts.update_ghosts();
+        self.timers.stop(TimerPhase::Walls, t0);
+
+        let t0 = self.timers.start();
+        ws.factors.update(&parts.sigma, &parts.p);
+        pair_forces(
+            &self.kernel,
+            &ws.pairs,
+            &parts.pos,
+            &parts.vel,
+            &parts.phase,
+            self.phases.phases.len(),
+            &self.eta_pair,
+            &ws.factors,
+            &mut parts.acc,
+        );
+        let mut bad = None;
+        for i in 0..parts.len() {
+            if i < parts.n_real && ws.flags[i] & OWNED_FLUID != 0 {
+                let inv_m = 1.0 / parts.mass[i];
+                let a = &mut parts.acc[i];
+                for d in 0..D {
+                    a[d] = a[d] * inv_m + g[d];
+                }
+                if bad.is_none() && !a.iter().all(|c| c.is_finite()) {
+                    bad = Some(i);
+                }
+            } else {
+                parts.acc[i] = [0.0; D];
+            }
+        }
+        self.timers.stop(TimerPhase::Forces, t0);
+        match bad {
+            Some(i) => Err(self.diagnose_particle(i)),
+            None => Ok(()),
+        }
+    }
+
+    /// Physical velocity of owned particle `i` (zero for the fixed walls, whose `vel` slot holds
+    /// the boundary-condition velocity).
+    pub fn physical_velocity(&self, i: usize) -> Vector<D> {
+        if self.phases.get(self.parts.phase[i]).is_fluid() {
+            self.parts.vel[i]
+        } else {
+            [0.0; D]
+        }
+    }
+
+    /// Number of owned fluid particles.
+    pub fn fluid_count(&self) -> usize {
+        (0..self.parts.n_real)
+            .filter(|&i| self.phases.get(self.parts.phase[i]).is_fluid())
+            .count()
+    }
+
+    /// Pairs in the current fluid pair list (for the benchmark's report).
+    pub fn pair_count(&self) -> usize {
+        self.ws.pairs.fluid.len()
+    }
+}
