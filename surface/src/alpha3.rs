@@ -74,9 +74,11 @@ pub fn circumsphere(p: [Point3; 4]) -> (Point3, Real) {
 /// Circumsphere of tetrahedron `t` of `d` computed in canonical (sorted index) vertex order.
 #[inline]
 pub fn tet_circumsphere(d: &Delaunay3, t: usize) -> (Point3, Real) {
-    let mut v = d.tet(t);
-    v.sort_unstable();
-    circumsphere(v.map(|i| d.point(i)))
+    let v = d.tet(t);
+    let p = d.tet_points(t);
+    let mut k = [0usize, 1, 2, 3];
+    k.sort_unstable_by_key(|&i| v[i]);
+    circumsphere(k.map(|i| p[i]))
 }
 
 /// Kept flag of every tetrahedron slot: finite, live and circumradius ≤ `alpha_abs`.

@@ -36,12 +36,11 @@ pub fn verify(d: &Delaunay3) -> Report {
     let mut verts = HashSet::new();
     let mut edges = HashSet::new();
     let mut faces: HashMap<[u32; 3], usize> = HashMap::new();
-    let used: Vec<u32> = (0..d.points.len() as u32)
-        .filter(|&v| (v as usize) >= d.n || d.dup[v as usize] == NONE)
-        .collect();
+    let used: Vec<u32> = (0..d.points.len() as u32).collect();
     for t in d.live_tets() {
         r.tets += 1;
-        let v = d.tets[t];
+        let v = d.tets[t].v;
+        let ranks = v.map(|x| d.orig[x as usize]);
         let c = d.corners(t as u32);
         if orient(c[0], c[1], c[2], c[3]) <= 0.0 {
             r.flat_or_inverted += 1;
@@ -54,11 +53,11 @@ pub fn verify(d: &Delaunay3) -> Report {
             let mut f: Vec<u32> = (0..4).filter(|&k| k != i).map(|k| v[k]).collect();
             f.sort_unstable();
             *faces.entry([f[0], f[1], f[2]]).or_default() += 1;
-            let code = d.nbrs[t][i];
+            let code = d.tets[t].n[i];
             if code != NONE {
                 let (u, j) = ((code >> 2) as usize, (code & 3) as usize);
-                let back_ok = d.is_live(u) && d.nbrs[u][j] == (t as u32) * 4 + i as u32;
-                let mut g: Vec<u32> = (0..4).filter(|&k| k != j).map(|k| d.tets[u][k]).collect();
+                let back_ok = d.is_live(u) && d.tets[u].n[j] == (t as u32) * 4 + i as u32;
+                let mut g: Vec<u32> = (0..4).filter(|&k| k != j).map(|k| d.tets[u].v[k]).collect();
                 g.sort_unstable();
                 if !back_ok || f != g {
                     r.bad_links += 1;
@@ -73,7 +72,7 @@ pub fn verify(d: &Delaunay3) -> Report {
             if insphere(c[0], c[1], c[2], c[3], pq) > 0.0 {
                 r.not_empty += 1;
             }
-            if in_sphere_sos(c, v, pq, q) {
+            if in_sphere_sos(c, ranks, pq, d.orig[q as usize]) {
                 r.not_empty_perturbed += 1;
             }
         }

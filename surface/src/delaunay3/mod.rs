@@ -33,16 +33,34 @@ pub const NONE: u32 = u32::MAX;
 
 /// A Delaunay tetrahedralization of a point set (plus four enclosing super-vertices).
 pub struct Delaunay3 {
+    /// Coordinates in insertion order (internal vertex ids), super-vertices last.
     points: Vec<Point3>,
+    /// Input index of each internal vertex id (super-vertices: `n..n+4`).
+    orig: Vec<u32>,
+    /// Internal vertex id of each input index (duplicates: their twin's).
+    inv: Vec<u32>,
     n: usize,
-    tets: Vec<[u32; 4]>,
-    nbrs: Vec<[u32; 4]>,
+    tets: Vec<Tet>,
     dup: Vec<u32>,
 }
 
+/// One tetrahedron: internal vertex ids and encoded neighbours, in one cache-line half.
+#[derive(Clone, Copy)]
+struct Tet {
+    v: [u32; 4],
+    n: [u32; 4],
+    /// Insertion stamp of the last conflict test (beside the data the test reads).
+    mark: u32,
+}
+
+const DEAD: Tet = Tet {
+    v: [NONE; 4],
+    n: [NONE; 4],
+    mark: 0,
+};
+
 /// Scratch space of the insertion, reused across points.
 struct Scratch {
-    mark: Vec<u32>,
     stamp: u32,
     stack: Vec<u32>,
     cavity: Vec<u32>,
@@ -66,20 +84,44 @@ impl Delaunay3 {
         if n >= (u32::MAX / 8) as usize {
             return Err(Error::TooManyPoints { count: n });
         }
-        let mut pts = points.to_vec();
+        let mut dup = vec![NONE; n];
+        mark_duplicates(points, &mut dup);
+        // Vertices are stored in insertion order so that the corners of nearby tetrahedra are
+        // nearby in memory; the perturbation still uses the input index (`orig`).
+        let mut orig: Vec<u32> = order::brio_hilbert(points)
+            .into_iter()
+            .filter(|&i| dup[i as usize] == NONE)
+            .collect();
+        if orig.len() < 4 {
+            return Err(Error::TooFewPoints { count: orig.len() });
+        }
+        let mut pts: Vec<Point3> = orig.iter().map(|&i| points[i as usize]).collect();
         pts.extend_from_slice(&super_vertices(points));
+        orig.extend(n as u32..n as u32 + 4);
+        let mut inv = vec![NONE; n];
+        for (k, &i) in orig[..orig.len() - 4].iter().enumerate() {
+            inv[i as usize] = k as u32;
+        }
+        for i in 0..n {
+            if dup[i] != NONE {
+                inv[i] = inv[dup[i] as usize];
+            }
+        }
+        let m = orig.len() as u32 - 4;
         let mut d = Delaunay3 {
             points: pts,
+            orig,
+            inv,
             n,
             tets: Vec::with_capacity(7 * n + 16),
-            nbrs: Vec::with_capacity(7 * n + 16),
-            dup: vec![NONE; n],
+            dup,
         };
-        let s = n as u32;
-        d.tets.push([s, s + 1, s + 2, s + 3]);
-        d.nbrs.push([NONE; 4]);
+        d.tets.push(Tet {
+            v: [m, m + 1, m + 2, m + 3],
+            n: [NONE; 4],
+            mark: 0,
+        });
         let mut sc = Scratch {
-            mark: Vec::with_capacity(7 * n + 16),
             stamp: 1,
             stack: Vec::new(),
             cavity: Vec::new(),
@@ -89,17 +131,9 @@ impl Delaunay3 {
             touched: Vec::new(),
             rng: 0x9e37_79b9,
         };
-        sc.mark.push(0);
-        mark_duplicates(points, &mut d.dup);
         let mut last = 0u32;
-        for &ip in &order::brio_hilbert(points) {
-            if d.dup[ip as usize] == NONE {
-                last = d.insert(ip, last, &mut sc);
-            }
-        }
-        let distinct = d.dup.iter().filter(|&&v| v == NONE).count();
-        if distinct < 4 {
-            return Err(Error::TooFewPoints { count: distinct });
+        for ip in 0..m {
+            last = d.insert(ip, last, &mut sc);
         }
         Ok(d)
     }
@@ -109,15 +143,19 @@ impl Delaunay3 {
         self.n
     }
 
-    /// Coordinates of vertex `v` (input points first, then the four super-vertices).
+    /// Coordinates of vertex `v` (an input index, or `n..n+4` for the super-vertices).
     #[inline]
     pub fn point(&self, v: u32) -> Point3 {
-        self.points[v as usize]
+        self.points[self.internal(v) as usize]
     }
 
-    /// All vertex coordinates, super-vertices last.
-    pub fn points(&self) -> &[Point3] {
-        &self.points
+    #[inline]
+    fn internal(&self, v: u32) -> u32 {
+        if (v as usize) < self.n {
+            self.inv[v as usize]
+        } else {
+            self.orig.len() as u32 - 4 + (v - self.n as u32)
+        }
     }
 
     /// `Some(j)` when input point `i` coincides with the inserted point `j`.
@@ -133,26 +171,32 @@ impl Delaunay3 {
     /// Whether slot `t` holds a tetrahedron.
     #[inline]
     pub fn is_live(&self, t: usize) -> bool {
-        self.tets[t][0] != NONE
+        self.tets[t].v[0] != NONE
     }
 
-    /// Vertices of tetrahedron `t` (positively oriented).
+    /// Input indices of the vertices of tetrahedron `t` (positively oriented).
     #[inline]
     pub fn tet(&self, t: usize) -> [u32; 4] {
-        self.tets[t]
+        self.tets[t].v.map(|v| self.orig[v as usize])
+    }
+
+    /// Corner coordinates of tetrahedron `t`, in the order of [`Delaunay3::tet`].
+    #[inline]
+    pub fn tet_points(&self, t: usize) -> [Point3; 4] {
+        self.corners(t as u32)
     }
 
     /// Whether all four vertices of `t` are input points.
     #[inline]
     pub fn is_finite(&self, t: usize) -> bool {
-        let n = self.n as u32;
-        self.tets[t].iter().all(|&v| v < n)
+        let m = self.orig.len() as u32 - 4;
+        self.tets[t].v.iter().all(|&v| v < m)
     }
 
     /// Tetrahedron across the face opposite vertex `i` of `t` (None outside the super-tetrahedron).
     #[inline]
     pub fn neighbor(&self, t: usize, i: usize) -> Option<usize> {
-        let c = self.nbrs[t][i];
+        let c = self.tets[t].n[i];
         (c != NONE).then_some((c >> 2) as usize)
     }
 
@@ -163,7 +207,7 @@ impl Delaunay3 {
 
     #[inline(always)]
     fn corners(&self, t: u32) -> [Point3; 4] {
-        let v = self.tets[t as usize];
+        let v = self.tets[t as usize].v;
         [
             self.points[v[0] as usize],
             self.points[v[1] as usize],
@@ -184,7 +228,7 @@ impl Delaunay3 {
             let s = (*rng & 3) as usize;
             for k in 0..4 {
                 let i = (s + k) & 3;
-                let nb = self.nbrs[t as usize][i];
+                let nb = self.tets[t as usize].n[i];
                 if nb == NONE || nb >> 2 == from {
                     continue;
                 }
@@ -205,47 +249,52 @@ impl Delaunay3 {
         let t0 = self.locate(p, last, &mut sc.rng);
         sc.stamp = sc.stamp.wrapping_add(2);
         if sc.stamp < 2 {
-            sc.mark.iter_mut().for_each(|m| *m = 0);
+            self.tets.iter_mut().for_each(|t| t.mark = 0);
             sc.stamp = 2;
         }
         let (conflict, outside) = (sc.stamp, sc.stamp + 1);
         sc.cavity.clear();
         sc.boundary.clear();
         sc.stack.clear();
-        sc.mark[t0 as usize] = conflict;
+        self.tets[t0 as usize].mark = conflict;
         sc.cavity.push(t0);
         sc.stack.push(t0);
         while let Some(t) = sc.stack.pop() {
             for i in 0..4 {
-                let code = self.nbrs[t as usize][i];
+                let code = self.tets[t as usize].n[i];
                 let is_boundary = if code == NONE {
                     true
                 } else {
                     let u = code >> 2;
-                    let m = sc.mark[u as usize];
+                    let m = self.tets[u as usize].mark;
                     if m == conflict {
                         false
                     } else if m == outside {
                         true
-                    } else if in_sphere_sos(self.corners(u), self.tets[u as usize], p, ip) {
-                        sc.mark[u as usize] = conflict;
+                    } else if in_sphere_sos(
+                        self.corners(u),
+                        self.tets[u as usize].v.map(|v| self.orig[v as usize]),
+                        p,
+                        self.orig[ip as usize],
+                    ) {
+                        self.tets[u as usize].mark = conflict;
                         sc.cavity.push(u);
                         sc.stack.push(u);
                         false
                     } else {
-                        sc.mark[u as usize] = outside;
+                        self.tets[u as usize].mark = outside;
                         true
                     }
                 };
                 if is_boundary {
-                    let mut v = self.tets[t as usize];
+                    let mut v = self.tets[t as usize].v;
                     v[i] = ip;
                     sc.boundary.push((v, i as u8, code));
                 }
             }
         }
         for &t in &sc.cavity {
-            self.tets[t as usize] = [NONE; 4];
+            self.tets[t as usize] = DEAD;
             sc.free.push(t);
         }
         let need = sc.boundary.len() * 4;
@@ -259,17 +308,19 @@ impl Delaunay3 {
             let nt = match sc.free.pop() {
                 Some(t) => t,
                 None => {
-                    self.tets.push([NONE; 4]);
-                    self.nbrs.push([NONE; 4]);
-                    sc.mark.push(0);
+                    self.tets.push(DEAD);
                     (self.tets.len() - 1) as u32
                 }
             };
-            self.tets[nt as usize] = v;
             let i = i as usize;
-            self.nbrs[nt as usize][i] = code;
+            self.tets[nt as usize] = Tet {
+                v,
+                n: [NONE; 4],
+                mark: 0,
+            };
+            self.tets[nt as usize].n[i] = code;
             if code != NONE {
-                self.nbrs[(code >> 2) as usize][(code & 3) as usize] = nt * 4 + i as u32;
+                self.tets[(code >> 2) as usize].n[(code & 3) as usize] = nt * 4 + i as u32;
             }
             for j in 0..4 {
                 if j == i {
@@ -290,8 +341,8 @@ impl Delaunay3 {
                 loop {
                     let (k, val) = sc.table[h];
                     if k == key {
-                        self.nbrs[nt as usize][j] = val;
-                        self.nbrs[(val >> 2) as usize][(val & 3) as usize] = nt * 4 + j as u32;
+                        self.tets[nt as usize].n[j] = val;
+                        self.tets[(val >> 2) as usize].n[(val & 3) as usize] = nt * 4 + j as u32;
                         sc.table[h].0 = EMPTY_KEY - 1;
                         break;
                     }
