@@ -9,13 +9,18 @@
 //!   [`label_clusters_brute_force`]).
 //! - [`droplet_records`] (one [`DropletRecord`] per cluster) with [`wall_contact`];
 //!   [`write_csv`] / [`read_csv`] for droplet tables.
+//! - [`statistics`] (D10, D32, D43, Dv10/50/90, span, histograms) and [`write_statistics`]
+//!   (CSV tables and PNG plots).
 
 pub mod ccl;
 pub mod csv;
 pub mod eigen;
 pub mod math;
 pub mod particles;
+pub mod plots;
 pub mod records;
+pub mod report;
+pub mod stats;
 pub mod union_find;
 
 pub use ccl::{
@@ -27,3 +32,5 @@ pub use particles::ParticleSet;
 pub use records::{
     droplet_records, wall_contact, wall_contact_brute_force, DropletRecord, RecordParams,
 };
+pub use report::{write_statistics, ReportError};
+pub use stats::{statistics, Bins, Histogram, Statistics, StatsError, StatsFilter, StepCount};
