@@ -15,6 +15,7 @@ pub mod clouds;
 pub mod delaunay3;
 pub mod error;
 pub mod mesh;
+pub mod ply;
 pub mod real;
 
 pub use alpha3::{alpha_shape_3d, AlphaParams};
