@@ -8,6 +8,7 @@
 //! - [`alpha_shape_3d`]: regularized 3D α-shape of a point cloud (single or block-parallel).
 //! - [`Delaunay3`]: the exact 3D Delaunay tetrahedralization underneath.
 
+pub mod alpha2;
 pub mod alpha3;
 pub mod blocks;
 pub mod check;
