@@ -9,28 +9,42 @@
 //!   [`label_clusters_brute_force`]).
 //! - [`droplet_records`] (one [`DropletRecord`] per cluster) with [`wall_contact`];
 //!   [`write_csv`] / [`read_csv`] for droplet tables.
+//! - [`analyze_step`]: one H5Part step → droplet records (streaming phase filter; in memory or,
+//!   with [`Params::slabs`], out of core), and [`label_clusters_slabs`], the slab merge on
+//!   in-memory positions.
 //! - [`statistics`] (D10, D32, D43, Dv10/50/90, span, histograms) and [`write_statistics`]
 //!   (CSV tables and PNG plots).
 
 pub mod ccl;
 pub mod csv;
+pub mod droplet_file;
 pub mod eigen;
+pub mod error;
 pub mod math;
 pub mod particles;
 pub mod plots;
 pub mod records;
 pub mod report;
+pub mod slabs;
 pub mod stats;
+pub mod step;
 pub mod union_find;
 
 pub use ccl::{
     label_clusters, label_clusters_brute_force, CclError, CclParams, Clusters, Positions,
 };
 pub use csv::{read_csv, write_csv, CsvError, CsvWriter, CSV_COLUMNS};
+pub use droplet_file::DropletFileWriter;
+pub use error::{Error, Result};
 pub use math::{Dim, Periodic, Real};
 pub use particles::ParticleSet;
 pub use records::{
     droplet_records, wall_contact, wall_contact_brute_force, DropletRecord, RecordParams,
 };
 pub use report::{write_statistics, ReportError};
+pub use slabs::label_clusters_slabs;
 pub use stats::{statistics, Bins, Histogram, Statistics, StatsError, StatsFilter, StepCount};
+pub use step::{
+    analyze_step, analyze_step_resolved, resolve, Params, Resolved, StepAnalysis, PHASE_LIQUID,
+    PHASE_WALL,
+};

@@ -36,25 +36,4 @@ impl ParticleSet {
             z: &self.z,
         }
     }
-
-    /// Appends the particles of `other` (same optional columns).
-    pub fn extend(&mut self, other: &ParticleSet) {
-        self.x.extend_from_slice(&other.x);
-        self.y.extend_from_slice(&other.y);
-        self.z.extend_from_slice(&other.z);
-        if let (Some(v), Some(o)) = (self.velocity.as_mut(), other.velocity.as_ref()) {
-            for a in 0..3 {
-                v[a].extend_from_slice(&o[a]);
-            }
-        }
-        if let (Some(m), Some(o)) = (self.mass.as_mut(), other.mass.as_ref()) {
-            m.extend_from_slice(o);
-        }
-        if let (Some(r), Some(o)) = (self.density.as_mut(), other.density.as_ref()) {
-            r.extend_from_slice(o);
-        }
-        if let (Some(i), Some(o)) = (self.particle_id.as_mut(), other.particle_id.as_ref()) {
-            i.extend_from_slice(o);
-        }
-    }
 }

@@ -77,3 +77,64 @@ pub fn permutation(n: usize, seed: u64) -> Vec<usize> {
     }
     p
 }
+
+/// Columns of one synthetic H5Part step.
+#[derive(Clone, Default)]
+pub struct StepData {
+    pub time: f64,
+    pub cloud: Cloud,
+    pub phase: Vec<u8>,
+    pub id: Vec<u64>,
+    pub velocity: Option<[Vec<f64>; 3]>,
+}
+
+impl StepData {
+    /// Adds `cloud` with one phase and consecutive ids from `first_id`.
+    pub fn add(&mut self, cloud: &Cloud, phase: u8, first_id: u64) {
+        concat(&mut self.cloud, cloud);
+        self.phase.extend(std::iter::repeat_n(phase, cloud.len()));
+        self.id.extend(first_id..first_id + cloud.len() as u64);
+    }
+}
+
+/// Writes an H5Part file with `dx`, `dimension` and, per step, x y z vx vy vz m rho phase id
+/// (m = 1000 dx^D, rho = 1000; velocity = (1, 2, 3) unless given).
+pub fn write_h5part(path: &std::path::Path, dx: f64, dim: u64, steps: &[StepData]) {
+    let mut w = sph_h5part::Writer::create(path, Default::default()).unwrap();
+    w.set_attr("dx", dx).unwrap();
+    w.set_attr("dimension", dim).unwrap();
+    w.set_attr("phase_rest_density", vec![1.2, 1000.0, 1000.0])
+        .unwrap();
+    for (k, s) in steps.iter().enumerate() {
+        let n = s.cloud.len();
+        let mut st = w.begin_step(k as u64, s.time, 10 * k as u64).unwrap();
+        st.write("x", &s.cloud.x).unwrap();
+        st.write("y", &s.cloud.y).unwrap();
+        st.write("z", &s.cloud.z).unwrap();
+        let v = s
+            .velocity
+            .clone()
+            .unwrap_or_else(|| [vec![1.0; n], vec![2.0; n], vec![3.0; n]]);
+        st.write("vx", &v[0]).unwrap();
+        st.write("vy", &v[1]).unwrap();
+        st.write("vz", &v[2]).unwrap();
+        st.write("m", &vec![1000.0 * dx.powi(dim as i32); n])
+            .unwrap();
+        st.write("rho", &vec![1000.0; n]).unwrap();
+        st.write("phase", &s.phase).unwrap();
+        st.write("id", &s.id).unwrap();
+        st.commit().unwrap();
+    }
+    w.finish().unwrap();
+}
+
+/// The project's Python (fails, does not skip, when missing).
+pub fn python() -> std::path::PathBuf {
+    let p = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.venv/bin/python"));
+    assert!(
+        p.exists(),
+        "{} missing: run scripts/setup (make test does)",
+        p.display()
+    );
+    p
+}

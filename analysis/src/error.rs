@@ -1,0 +1,43 @@
+//! The analysis error: every variant names the file (and step) it is about.
+
+use std::path::PathBuf;
+
+use crate::ccl::CclError;
+use crate::csv::CsvError;
+use crate::report::ReportError;
+use crate::stats::StatsError;
+
+/// Result of the file-level entry points.
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Everything that can go wrong between an H5Part file and a droplet table.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// Reading the particle file failed (missing dataset, mismatched lengths, …).
+    #[error(transparent)]
+    H5Part(#[from] sph_h5part::Error),
+    #[error("{path}: Step#{step}: no particle of phase {phases:?} (is this the liquid phase? see --phase)")]
+    NoSelectedParticles {
+        path: PathBuf,
+        step: u64,
+        phases: Vec<u8>,
+    },
+    #[error("{path}: no `dx` attribute; give the particle spacing with --dx")]
+    NoDx { path: PathBuf },
+    #[error("{path}: {problem}")]
+    BadParameter { path: PathBuf, problem: String },
+    #[error("{path}: Step#{step}: {source}")]
+    Labelling {
+        path: PathBuf,
+        step: u64,
+        source: CclError,
+    },
+    #[error("{path}: tracking needs particle ids: Step#{step} has no dataset `id`")]
+    NoParticleIds { path: PathBuf, step: u64 },
+    #[error(transparent)]
+    Csv(#[from] CsvError),
+    #[error(transparent)]
+    Report(#[from] ReportError),
+    #[error(transparent)]
+    Stats(#[from] StatsError),
+}

@@ -1,0 +1,374 @@
+//! Out-of-core labelling and records: spatial slabs overlapping by one link length.
+//!
+//! The selection is cut along one axis into slabs of about equal particle counts (cut
+//! positions from a streamed 4096-bin histogram). For each slab, the positions of the selected
+//! particles inside it or within the link length of its faces (periodic faces included) are
+//! streamed in, labelled with the same kd-tree code as the in-memory path, and every slab
+//! cluster is unioned into one global union–find over the selection (4 + 1 bytes per selected
+//! particle). Any link has both ends in the slab that holds either end in its core, and the
+//! link decision is the same function of the same coordinates, so the components — and, with
+//! the same ordering keys, the labels — equal the in-memory ones exactly. Records are then
+//! accumulated by streaming the columns in file order, bit-identical to the in-memory records.
+//!
+//! Memory: the selection mask (N bytes), the global forest and labels (~9 bytes per selected
+//! particle), one slab's positions and kd-tree, and one chunk of each streamed column.
+
+use sph_h5part::StepReader;
+
+use crate::ccl::{components_kdtree, validate, ClusterKeys, Clusters, Positions};
+use crate::error::{Error, Result};
+use crate::math::{Dim, Real};
+use crate::particles::ParticleSet;
+use crate::records::{wall_contact, RecordAccumulator};
+use crate::step::{Params, Resolved, StepAnalysis};
+use crate::union_find::UnionFind;
+
+const HISTOGRAM_BINS: usize = 4096;
+
+/// Reads `names` for the element range `start..end`.
+fn read_columns(
+    s: &StepReader,
+    names: &[&str],
+    range: std::ops::Range<usize>,
+) -> Result<Vec<Vec<Real>>> {
+    names
+        .iter()
+        .map(|n| s.read_range::<Real>(n, range.clone()).map_err(Error::from))
+        .collect()
+}
+
+/// Calls `f(chunk_start, columns)` for consecutive chunks that hold a selected particle.
+fn for_each_selected_chunk(
+    s: &StepReader,
+    mask: &[bool],
+    names: &[&str],
+    chunk_len: usize,
+    mut f: impl FnMut(usize, &[Vec<Real>]) -> Result<()>,
+) -> Result<()> {
+    let mut start = 0;
+    while start < mask.len() {
+        let end = (start + chunk_len).min(mask.len());
+        if mask[start..end].iter().any(|&m| m) {
+            let cols = read_columns(s, names, start..end)?;
+            f(start, &cols)?;
+        }
+        start = end;
+    }
+    Ok(())
+}
+
+/// Slab cut positions along `axis`: `slabs + 1` ascending values covering every coordinate.
+fn slab_cuts(s: &StepReader, mask: &[bool], params: &Params, selected: usize) -> Result<Vec<Real>> {
+    let axis = params.slab_axis;
+    let name = ["x", "y", "z"][axis];
+    let periodic = &params.periodic;
+    let (mut lo, mut hi) = (Real::INFINITY, Real::NEG_INFINITY);
+    for_each_selected_chunk(s, mask, &[name], params.chunk_len, |start, cols| {
+        for (i, &v) in cols[0].iter().enumerate() {
+            if mask[start + i] {
+                let w = periodic.wrap(axis, v);
+                lo = lo.min(w);
+                hi = hi.max(w);
+            }
+        }
+        Ok(())
+    })?;
+    let slabs = params.slabs.unwrap_or(1).max(1);
+    let width = (hi - lo) / HISTOGRAM_BINS as Real;
+    let mut counts = vec![0usize; HISTOGRAM_BINS];
+    if width > 0.0 {
+        for_each_selected_chunk(s, mask, &[name], params.chunk_len, |start, cols| {
+            for (i, &v) in cols[0].iter().enumerate() {
+                if mask[start + i] {
+                    let b = ((periodic.wrap(axis, v) - lo) / width) as usize;
+                    counts[b.min(HISTOGRAM_BINS - 1)] += 1;
+                }
+            }
+            Ok(())
+        })?;
+    }
+    let (first, last) = match periodic.axes[axis] {
+        Some((plo, phi)) => (plo, phi),
+        None => (Real::NEG_INFINITY, Real::INFINITY),
+    };
+    let mut cuts = vec![first];
+    let mut cumulative = 0;
+    let mut next = 1;
+    for (b, &c) in counts.iter().enumerate() {
+        cumulative += c;
+        while next < slabs && cumulative * slabs >= next * selected {
+            cuts.push(lo + (b + 1) as Real * width);
+            next += 1;
+        }
+    }
+    while cuts.len() < slabs {
+        cuts.push(hi);
+    }
+    cuts.push(last);
+    Ok(cuts)
+}
+
+/// Whether coordinate `c` (wrapped) lies in `[a − h, b + h)`, periodic images included.
+fn in_extended(c: Real, a: Real, b: Real, h: Real, period: Option<(Real, Real)>) -> bool {
+    let inside = |v: Real| v >= a - h && v < b + h;
+    inside(c) || period.is_some_and(|(lo, hi)| inside(c + (hi - lo)) || inside(c - (hi - lo)))
+}
+
+/// Labels and records of one step, out of core. `mask` selects the particles.
+pub(crate) fn analyze_out_of_core(
+    s: &StepReader,
+    mask: &[bool],
+    params: &Params,
+    resolved: &Resolved,
+    time: Real,
+) -> Result<StepAnalysis> {
+    let dim = resolved.dim;
+    let k = dim.count();
+    let coords = &["x", "y", "z"][..k];
+    let selected = mask.iter().filter(|&&m| m).count();
+    let cuts = slab_cuts(s, mask, params, selected)?;
+    let axis = params.slab_axis;
+    let period = params.periodic.axes[axis];
+    let link = resolved.ccl.link_length;
+    let h = link * (1.0 + 1e-6);
+    let has_walls = !params.wall_phases.is_empty();
+
+    // Global index of each chunk's first selected particle, computed on the fly.
+    let mut forest = UnionFind::new(selected);
+    let mut contact = vec![false; selected];
+    for slab in 0..cuts.len() - 1 {
+        let (a, b) = (cuts[slab], cuts[slab + 1]);
+        let mut liquid = ParticleSet::default();
+        let mut global: Vec<u32> = Vec::new();
+        let mut walls = ParticleSet::default();
+        let mut g = 0u32;
+        let mut start = 0;
+        while start < mask.len() {
+            let end = (start + params.chunk_len).min(mask.len());
+            let n_sel = mask[start..end].iter().filter(|&&m| m).count() as u32;
+            let phase = if has_walls {
+                Some(s.read_range::<u8>("phase", start..end)?)
+            } else {
+                None
+            };
+            let wall_here = phase
+                .as_ref()
+                .is_some_and(|p| p.iter().any(|q| params.wall_phases.contains(q)));
+            if n_sel > 0 || wall_here {
+                let cols = read_columns(s, coords, start..end)?;
+                for i in 0..end - start {
+                    let c = params.periodic.wrap(axis, cols[axis][i]);
+                    let is_liquid = mask[start + i];
+                    let is_wall = phase
+                        .as_ref()
+                        .is_some_and(|p| params.wall_phases.contains(&p[i]));
+                    let target = if is_liquid && in_extended(c, a, b, h, period) {
+                        global.push(g);
+                        &mut liquid
+                    } else if is_wall && in_extended(c, a, b, 2.0 * h, period) {
+                        &mut walls
+                    } else {
+                        if is_liquid {
+                            g += 1;
+                        }
+                        continue;
+                    };
+                    if is_liquid {
+                        g += 1;
+                    }
+                    target.x.push(cols[0][i]);
+                    target.y.push(cols[1][i]);
+                    if k == 3 {
+                        target.z.push(cols[2][i]);
+                    }
+                }
+            } else {
+                g += n_sel;
+            }
+            start = end;
+        }
+        if liquid.is_empty() {
+            continue;
+        }
+        let positions = liquid.positions(dim);
+        validate(&positions, None, &resolved.ccl).map_err(|source| Error::Labelling {
+            path: s.path().to_path_buf(),
+            step: s.index(),
+            source,
+        })?;
+        let (components, count) = match dim {
+            Dim::Two => components_kdtree::<2>(&positions, &resolved.ccl),
+            Dim::Three => components_kdtree::<3>(&positions, &resolved.ccl),
+        };
+        let mut first = vec![u32::MAX; count];
+        for (i, &c) in components.iter().enumerate() {
+            let gi = global[i];
+            match first[c as usize] {
+                u32::MAX => first[c as usize] = gi,
+                f => {
+                    forest.union(f, gi);
+                }
+            }
+        }
+        if !walls.is_empty() {
+            let touching = wall_contact(&positions, &walls.positions(dim), link, &params.periodic);
+            for (i, &t) in touching.iter().enumerate() {
+                contact[global[i] as usize] |= t;
+            }
+        }
+    }
+
+    let (mut labels, count) = forest.into_components();
+    let mut keys = ClusterKeys::new(count);
+    let mut kept_ids =
+        (params.keep_particle_ids && s.has("id")).then(|| Vec::with_capacity(selected));
+    if s.has("id") {
+        let mut g = 0usize;
+        s.for_each_chunk::<u64>("id", params.chunk_len, |start, ids| {
+            for (i, &id) in ids.iter().enumerate() {
+                if mask[start + i] {
+                    keys.add(labels[g], id, g as u64);
+                    if let Some(kept) = kept_ids.as_mut() {
+                        kept.push(id);
+                    }
+                    g += 1;
+                }
+            }
+            Ok(())
+        })?;
+    } else {
+        for (g, &c) in labels.iter().enumerate() {
+            keys.add(c, g as u64, g as u64);
+        }
+    }
+    let ranking = keys.ranking();
+    let (sizes, min_particle_id) = keys.summaries(&ranking);
+    for l in labels.iter_mut() {
+        *l = ranking[*l as usize];
+    }
+
+    let mut names: Vec<&str> = coords.to_vec();
+    let has_velocity = ["vx", "vy", "vz"].iter().all(|n| s.has(n));
+    let (has_mass, has_density) = (s.has("m"), s.has("rho"));
+    if has_velocity {
+        names.extend(["vx", "vy", "vz"]);
+    }
+    if has_mass {
+        names.push("m");
+    }
+    if has_density {
+        names.push("rho");
+    }
+    let mut acc = RecordAccumulator::new(count, &resolved.records);
+    let mut g = 0usize;
+    for_each_selected_chunk(s, mask, &names, params.chunk_len, |start, cols| {
+        let mut col = k;
+        let vel = has_velocity.then(|| {
+            col += 3;
+            col - 3
+        });
+        let m = has_mass.then(|| {
+            col += 1;
+            col - 1
+        });
+        let rho = has_density.then_some(col);
+        for i in 0..cols[0].len() {
+            if !mask[start + i] {
+                continue;
+            }
+            let z = if k == 3 { cols[2][i] } else { 0.0 };
+            acc.add(
+                labels[g],
+                [cols[0][i], cols[1][i], z],
+                vel.map(|v| [cols[v][i], cols[v + 1][i], cols[v + 2][i]]),
+                m.map(|c| cols[c][i]),
+                rho.map(|c| cols[c][i]),
+                contact[g],
+            );
+            g += 1;
+        }
+        Ok(())
+    })?;
+    let records = acc.finish(s.index(), time, &min_particle_id);
+    Ok(StepAnalysis {
+        step: s.index(),
+        time,
+        records,
+        clusters: Clusters {
+            labels,
+            sizes,
+            min_particle_id,
+        },
+        particle_ids: kept_ids,
+    })
+}
+
+/// The slab labelling alone, for positions already in memory (tests and the benchmark's
+/// out-of-core figures use it to check the slab merge without files): labels equal to
+/// [`crate::label_clusters`] exactly.
+pub fn label_clusters_slabs(
+    positions: &Positions<'_>,
+    particle_ids: Option<&[u64]>,
+    params: &crate::ccl::CclParams,
+    slabs: usize,
+    axis: usize,
+) -> std::result::Result<Clusters, crate::ccl::CclError> {
+    validate(positions, particle_ids, params)?;
+    let n = positions.len();
+    let axes = [positions.x, positions.y, positions.z];
+    let period = params.periodic.axes[axis];
+    let coord = |i: usize| params.periodic.wrap(axis, axes[axis][i]);
+    let mut sorted: Vec<Real> = (0..n).map(coord).collect();
+    sorted.sort_by(Real::total_cmp);
+    let slabs = slabs.max(1);
+    let mut cuts = vec![period.map_or(Real::NEG_INFINITY, |p| p.0)];
+    for s in 1..slabs {
+        cuts.push(sorted.get(s * n / slabs).copied().unwrap_or(Real::INFINITY));
+    }
+    cuts.push(period.map_or(Real::INFINITY, |p| p.1));
+    drop(sorted);
+    let h = params.link_length * (1.0 + 1e-6);
+    let mut forest = UnionFind::new(n);
+    for s in 0..slabs {
+        let members: Vec<u32> = (0..n as u32)
+            .filter(|&i| in_extended(coord(i as usize), cuts[s], cuts[s + 1], h, period))
+            .collect();
+        if members.is_empty() {
+            continue;
+        }
+        let pick = |a: &[Real]| -> Vec<Real> {
+            if a.is_empty() {
+                Vec::new()
+            } else {
+                members.iter().map(|&i| a[i as usize]).collect()
+            }
+        };
+        let (x, y, z) = (pick(positions.x), pick(positions.y), pick(positions.z));
+        let slab = Positions {
+            dim: positions.dim,
+            x: &x,
+            y: &y,
+            z: &z,
+        };
+        let (components, count) = match positions.dim {
+            Dim::Two => components_kdtree::<2>(&slab, params),
+            Dim::Three => components_kdtree::<3>(&slab, params),
+        };
+        let mut first = vec![u32::MAX; count];
+        for (i, &c) in components.iter().enumerate() {
+            match first[c as usize] {
+                u32::MAX => first[c as usize] = members[i],
+                f => {
+                    forest.union(f, members[i]);
+                }
+            }
+        }
+    }
+    let (components, count) = forest.into_components();
+    Ok(crate::ccl::order_clusters(
+        components,
+        count,
+        particle_ids,
+        0,
+    ))
+}
