@@ -14,6 +14,8 @@
 //!   in-memory positions.
 //! - [`statistics`] (D10, D32, D43, Dv10/50/90, span, histograms) and [`write_statistics`]
 //!   (CSV tables and PNG plots).
+//! - [`track`] / [`Tracker`]: breakup and coalescence events, trajectories and the breakup
+//!   frequency of wall-attached liquid, by shared particle ids.
 
 pub mod ccl;
 pub mod csv;
@@ -28,6 +30,7 @@ pub mod report;
 pub mod slabs;
 pub mod stats;
 pub mod step;
+pub mod tracking;
 pub mod union_find;
 
 pub use ccl::{
@@ -47,4 +50,7 @@ pub use stats::{statistics, Bins, Histogram, Statistics, StatsError, StatsFilter
 pub use step::{
     analyze_step, analyze_step_resolved, resolve, Params, Resolved, StepAnalysis, PHASE_LIQUID,
     PHASE_WALL,
+};
+pub use tracking::{
+    shared_particles, track, Event, EventKind, TrackParams, Tracker, Tracking, TrajectoryPoint,
 };
