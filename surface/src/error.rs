@@ -19,6 +19,8 @@ pub enum Error {
     BadParameter { what: &'static str, value: f64 },
     #[error("no particles to build a surface from ({0})")]
     Empty(String),
+    #[error(transparent)]
+    H5Part(#[from] sph_h5part::Error),
     #[error("{}: {message}", path.display())]
     Input { path: PathBuf, message: String },
     #[error("{}: {source}", path.display())]

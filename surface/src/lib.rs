@@ -15,9 +15,13 @@ pub mod check;
 pub mod clouds;
 pub mod delaunay3;
 pub mod error;
+pub mod iso;
+pub mod load;
+pub mod mc_table;
 pub mod mesh;
 pub mod ply;
 pub mod real;
+pub mod smooth;
 
 pub use alpha3::{alpha_shape_3d, AlphaParams};
 pub use delaunay3::Delaunay3;
