@@ -134,3 +134,35 @@ pub fn load_liquid(path: impl AsRef<Path>, step: u64, phase: &Phase) -> Result<L
         step,
     })
 }
+
+impl Liquid {
+    /// The `dx` to use: `override_dx` if given, else the file's attribute.
+    pub fn spacing(&self, override_dx: Option<Real>, path: &Path) -> Result<Real> {
+        let dx = override_dx.or(self.dx).ok_or_else(|| Error::Input {
+            path: path.to_path_buf(),
+            message: "no `dx` file attribute: pass --dx".into(),
+        })?;
+        if !(dx.is_finite() && dx > 0.0) {
+            return Err(Error::BadDx(dx));
+        }
+        Ok(dx)
+    }
+
+    /// Attach particle id (when it fits 32 bits), velocity and speed to an α-shape's vertices.
+    pub fn attach_attributes(&self, mesh: &mut crate::mesh::Mesh) {
+        if let Some(ids) = &self.ids {
+            if ids.iter().all(|&i| i <= u32::MAX as u64) {
+                let ids: Vec<u32> = ids.iter().map(|&i| i as u32).collect();
+                mesh.attach_uint("particle_id", &ids);
+            }
+        }
+        if let Some(v) = &self.velocity {
+            for (k, name) in ["vx", "vy", "vz"].iter().enumerate() {
+                let c: Vec<Real> = v.iter().map(|w| w[k]).collect();
+                mesh.attach_float(name, &c);
+            }
+            let s: Vec<Real> = v.iter().map(|w| crate::real::norm2(*w).sqrt()).collect();
+            mesh.attach_float("speed", &s);
+        }
+    }
+}

@@ -1,0 +1,220 @@
+//! The `sph-surface` command on real H5Part files (written through sph-h5part), its outputs
+//! opened by Python trimesh, and its errors.
+
+mod common;
+
+use sph_h5part::{Writer, WriterOptions};
+use sph_surface::clouds;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sph-surface"))
+}
+
+/// A file with two steps: a liquid ball (phase 1) inside gas (phase 0) and a wall particle
+/// (phase 2), the ball moving by one spacing per step; optional NaN in step 1.
+fn write_case(path: &Path, dx: f64, dimension: u64, nan: bool) {
+    let mut w = Writer::create(path, WriterOptions::default()).unwrap();
+    w.set_attr("dx", dx).unwrap();
+    w.set_attr("dimension", dimension).unwrap();
+    for step in 0..2u64 {
+        let mut pts = clouds::ball(9.0, dx, 0.0, 0, [step as f64 * dx, 0.0, 0.0]);
+        if dimension == 2 {
+            pts.retain(|p| p[2] == 0.0);
+        }
+        let n = pts.len();
+        let mut phase: Vec<u8> = pts
+            .iter()
+            .map(|p| {
+                u8::from(
+                    ((p[0] - step as f64 * dx).powi(2) + p[1] * p[1] + p[2] * p[2]).sqrt()
+                        <= 6.0 * dx,
+                )
+            })
+            .collect();
+        phase[0] = 2;
+        let mut x: Vec<f64> = pts.iter().map(|p| p[0]).collect();
+        if nan && step == 1 {
+            let i = phase.iter().position(|&p| p == 1).unwrap();
+            x[i] = f64::NAN;
+        }
+        let mut s = w.begin_step(step, step as f64 * 1e-3, step * 10).unwrap();
+        s.write("x", &x).unwrap();
+        s.write("y", &pts.iter().map(|p| p[1]).collect::<Vec<f64>>())
+            .unwrap();
+        s.write("z", &pts.iter().map(|p| p[2]).collect::<Vec<f64>>())
+            .unwrap();
+        s.write("vx", &vec![1.0f64; n]).unwrap();
+        s.write("vy", &vec![0.0f64; n]).unwrap();
+        s.write("vz", &vec![0.0f64; n]).unwrap();
+        s.write("id", &(0..n as u64).collect::<Vec<u64>>()).unwrap();
+        s.write("phase", &phase).unwrap();
+        s.commit().unwrap();
+    }
+    w.finish().unwrap();
+}
+
+fn run(args: &[&str]) -> (bool, String, String) {
+    let out = bin().args(args).output().unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+const TRIMESH: &str = r#"
+import sys, trimesh
+m = trimesh.load(sys.argv[1], process=False)
+print(len(m.faces), m.is_watertight, m.is_winding_consistent, m.volume)
+"#;
+
+#[test]
+fn alpha_iso_check_and_compare_on_a_real_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let h5 = dir.path().join("case.h5part");
+    let dx = 0.01;
+    write_case(&h5, dx, 3, false);
+    let h = h5.to_str().unwrap();
+    let pattern = dir.path().join("alpha-{step}.ply");
+    let (ok, out, err) = run(&[
+        "alpha",
+        h,
+        "--alpha",
+        "1.5",
+        "--output",
+        pattern.to_str().unwrap(),
+        "--smooth",
+        "3",
+    ]);
+    assert!(ok, "{err}");
+    for step in 0..2 {
+        let f = dir.path().join(format!("alpha-{step}.ply"));
+        let py = common::run_python(TRIMESH, &[f.to_str().unwrap()]);
+        let v: Vec<&str> = py.split_whitespace().collect();
+        assert_eq!((v[1], v[2]), ("True", "True"), "{py}");
+        let vol: f64 = v[3].parse().unwrap();
+        // The issue's reference for a lattice ball: 4/3 π (R_eff − dx/2)³, R_eff from N.
+        let n = clouds::ball(6.0, 1.0, 0.0, 0, [0.0; 3]).len() as f64;
+        let r_eff = (3.0 * n / (4.0 * std::f64::consts::PI)).cbrt() * dx;
+        let ball = 4.0 / 3.0 * std::f64::consts::PI * (r_eff - dx / 2.0).powi(3);
+        assert!((vol - ball).abs() / ball < 0.05, "{vol} vs {ball}");
+    }
+    assert!(out.contains("step 0") && out.contains("step 1"), "{out}");
+
+    let iso = dir.path().join("iso.ply");
+    let (ok, _, err) = run(&[
+        "iso",
+        h,
+        "--step",
+        "1",
+        "--cell",
+        "0.5",
+        "--output",
+        iso.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let (ok, out, err) = run(&[
+        "check",
+        iso.to_str().unwrap(),
+        "--against",
+        "sphere:0.01,0,0,0.06",
+    ]);
+    assert!(ok, "{err}");
+    for needle in [
+        "closed true",
+        "edge-manifold true",
+        "oriented true",
+        "components 1",
+        "distance",
+    ] {
+        assert!(out.contains(needle), "{needle} missing in\n{out}");
+    }
+
+    let prefix = dir.path().join("cmp");
+    let (ok, out, err) = run(&[
+        "compare",
+        h,
+        "--step",
+        "0",
+        "--output",
+        prefix.to_str().unwrap(),
+        "--against",
+        "sphere:0,0,0,0.06",
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        out.contains("alpha-shape") && out.contains("distance_rms"),
+        "{out}"
+    );
+    for suffix in ["-alpha.ply", "-iso.ply", "-metrics.csv"] {
+        let mut p = prefix.clone().into_os_string();
+        p.push(suffix);
+        assert!(PathBuf::from(p).exists(), "{suffix}");
+    }
+}
+
+#[test]
+fn two_dimensional_file_gives_polylines() {
+    let dir = tempfile::tempdir().unwrap();
+    let h5 = dir.path().join("disc.h5part");
+    write_case(&h5, 1.0, 2, false);
+    let out = dir.path().join("disc.ply");
+    let (ok, stdout, err) = run(&[
+        "alpha",
+        h5.to_str().unwrap(),
+        "--step",
+        "0",
+        "--alpha",
+        "1.5",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("1 loops"), "{stdout}");
+    let text = std::fs::read(&out).unwrap();
+    assert!(String::from_utf8_lossy(&text[..200]).contains("element edge"));
+}
+
+#[test]
+fn bad_input_fails_cleanly_without_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let h5 = dir.path().join("nan.h5part");
+    write_case(&h5, 1.0, 3, true);
+    let h = h5.to_str().unwrap();
+    let out = dir.path().join("o.ply");
+    let o = out.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["alpha", h, "--step", "1", "--alpha", "1.5", "-o", o],
+            "non-finite",
+        ),
+        (
+            vec!["alpha", h, "--step", "0", "--alpha", "0", "-o", o],
+            "alpha",
+        ),
+        (
+            vec![
+                "alpha", h, "--step", "0", "--alpha", "1.5", "--phase", "7", "-o", o,
+            ],
+            "no particles",
+        ),
+        (
+            vec![
+                "alpha", h, "--step", "0", "--alpha", "1.5", "--phase", "foam", "-o", o,
+            ],
+            "unknown phase",
+        ),
+        (vec!["alpha", h, "--alpha", "1.5", "-o", o], "{step}"),
+        (vec!["iso", "/nonexistent/x.h5part", "-o", o], "x.h5part"),
+        (vec!["check", "/nonexistent/m.ply"], "m.ply"),
+    ];
+    for (args, needle) in cases {
+        let (ok, _, err) = run(&args);
+        assert!(!ok, "{args:?} should fail");
+        assert!(err.contains(needle), "{args:?}: '{needle}' not in {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(!out.exists(), "{args:?} left an output");
+    }
+}
