@@ -140,6 +140,28 @@ impl<const D: usize> Kernel<D> for Quintic {
     }
 }
 
+/// Σ_j W(|r_j|) over an infinite square (cubic) lattice of spacing `dx`, self included: the
+/// number density of a particle inside a lattice-filled region. Masses m = ρ₀ / σ_lattice make
+/// the initial lattice exactly at rest density (the plain ρ₀ dx^D would be off by the lattice
+/// quadrature error of the kernel, ~0.1–1 %, which with the stiff Tait equation is a pressure of
+/// the order of ρ g H).
+pub fn lattice_number_density<const D: usize, K: Kernel<D>>(kernel: &K, dx: Real) -> Real {
+    let n = (kernel.cutoff() / dx).ceil() as i64;
+    let side = (2 * n + 1) as usize;
+    let mut sum = 0.0;
+    for k in 0..side.pow(D as u32) {
+        let mut r2 = 0.0;
+        let mut rest = k;
+        for _ in 0..D {
+            let o = (rest % side) as i64 - n;
+            rest /= side;
+            r2 += (o as Real * dx).powi(2);
+        }
+        sum += kernel.w(r2.sqrt());
+    }
+    sum
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -188,5 +210,18 @@ mod tests {
         check_kernel::<3, Wendland>();
         check_kernel::<2, Quintic>();
         check_kernel::<3, Quintic>();
+    }
+
+    #[test]
+    fn lattice_density_is_close_to_one_over_cell_volume() {
+        let dx = 0.1;
+        let w = lattice_number_density::<2, Wendland>(&<Wendland as Kernel<2>>::new(1.3 * dx), dx);
+        assert!((w * dx * dx - 1.0).abs() < 0.02, "{}", w * dx * dx);
+        let q = lattice_number_density::<3, Quintic>(&<Quintic as Kernel<3>>::new(dx), dx);
+        assert!(
+            (q * dx * dx * dx - 1.0).abs() < 0.02,
+            "{}",
+            q * dx * dx * dx
+        );
     }
 }

@@ -10,12 +10,17 @@
 //! their brute-force twin), [`physics`] (the passes), [`sim`] (the time loop, blow-up guard).
 //! Entry points: [`sim::Simulation`] for one rank's time loop on in-memory data.
 
+pub mod bench;
+pub mod case;
 pub mod cells;
+pub mod driver;
 pub mod grid;
 pub mod halo;
+pub mod io;
 pub mod kernel;
 pub mod math;
 pub mod pairs;
 pub mod particles;
 pub mod physics;
 pub mod sim;
+pub mod validation;

@@ -29,6 +29,9 @@ pub struct Phase {
     pub viscosity: Real,
     pub gamma: Real,
     pub sound_speed: Real,
+    /// Artificial viscosity as an added dynamic viscosity α ρ₀ c h / (2(D + 2)) (Monaghan's
+    /// equivalence ν = α c h / 8 in 2D, / 10 in 3D), applied in the physical viscous term.
+    pub artificial_viscosity: Real,
 }
 
 impl Phase {
@@ -40,7 +43,13 @@ impl Phase {
             viscosity: 0.0,
             gamma: 1.0,
             sound_speed: 0.0,
+            artificial_viscosity: 0.0,
         }
+    }
+
+    /// Physical plus artificial dynamic viscosity.
+    pub fn effective_viscosity(&self) -> Real {
+        self.viscosity + self.artificial_viscosity
     }
 
     pub fn is_fluid(&self) -> bool {

@@ -21,6 +21,7 @@ fn phases() -> PhaseTable {
         viscosity: 1e-3,
         gamma: 7.0,
         sound_speed: 10.0,
+        artificial_viscosity: 0.0,
     };
     let wall = Phase {
         name: "wall".into(),

@@ -15,7 +15,7 @@ pub fn pair_viscosity_table(phases: &PhaseTable) -> Vec<Real> {
     let mut t = vec![0.0; n * n];
     for (a, pa) in phases.phases.iter().enumerate() {
         for (b, pb) in phases.phases.iter().enumerate() {
-            let (ea, eb) = (pa.viscosity, pb.viscosity);
+            let (ea, eb) = (pa.effective_viscosity(), pb.effective_viscosity());
             t[a * n + b] = match (pa.is_fluid(), pb.is_fluid()) {
                 (true, true) if ea + eb > 0.0 => 2.0 * ea * eb / (ea + eb),
                 (true, false) => ea,

@@ -22,7 +22,7 @@ pub struct PhysicsParams<const D: usize> {
     /// Pressures below this are clamped (free-surface flows use 0 to avoid tensile cohesion of
     /// surface particles with truncated kernel support); `None` keeps negative pressures.
     pub min_pressure: Option<Real>,
-    /// Volume of one wall particle (its lattice cell, dx^D); σ_w = 1 / V_w.
+    /// Volume of one wall particle (1 / σ_lattice, like a lattice fluid particle); σ_w = 1 / V_w.
     pub wall_volume: Real,
 }
 

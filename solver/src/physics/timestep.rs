@@ -47,8 +47,8 @@ pub fn time_step(
         Limit::Acoustic,
     );
     for (_, ph) in phases.fluids() {
-        if ph.viscosity > 0.0 {
-            let dt = f.viscous * ph.rest_density * h * h / ph.viscosity;
+        if ph.effective_viscosity() > 0.0 {
+            let dt = f.viscous * ph.rest_density * h * h / ph.effective_viscosity();
             if dt < best.0 {
                 best = (dt, Limit::Viscous);
             }

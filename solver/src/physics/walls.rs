@@ -3,7 +3,7 @@
 //! For wall particle w with fluid neighbours f:
 //! p_w = (Σ_f p_f W_wf + (g − a_w)·Σ_f ρ_f r_wf W_wf) / Σ_f W_wf (a_w = 0, the walls are fixed),
 //! and the no-slip viscous term sees the mirrored velocity ṽ_w = 2 v_w − Σ_f v_f W_wf / Σ_f W_wf.
-//! The wall volume is its lattice cell (σ_w = 1/dx^D), independent of the fluid phase, so
+//! The wall volume is that of a lattice particle (σ_w = σ_lattice), independent of the fluid phase, so
 //! several fluid phases can touch the same wall.
 
 use crate::kernel::Kernel;

@@ -1,0 +1,194 @@
+//! `sph-solve bench`: microseconds per particle-step on periodic boxes with small random
+//! velocities (Wendland, h = 1.3 dx unless the configuration says quintic), for the default
+//! configuration and with each of the paper's optimizations switched off.
+//!
+//! The initial particle order is shuffled (seeded) for every configuration, standing in for the
+//! memory order of a long run; the sorted configurations restore cell order at the first
+//! compaction, the unsorted one keeps the scattered order, which is the ablation.
+
+use crate::case::{Case, CaseError};
+use crate::driver::simulation_from_case;
+use crate::kernel::{Kernel, Quintic, Wendland};
+use crate::sim::{Simulation, TimerPhase};
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::path::Path;
+use std::time::Instant;
+
+/// One benchmark configuration.
+pub struct Config {
+    pub name: &'static str,
+    pub sorted: bool,
+    pub pairs: &'static str,
+    pub symmetric: bool,
+    pub quintic: bool,
+}
+
+pub const CONFIGS: [Config; 5] = [
+    Config {
+        name: "default",
+        sorted: true,
+        pairs: "cube-centred",
+        symmetric: true,
+        quintic: false,
+    },
+    Config {
+        name: "unsorted",
+        sorted: false,
+        pairs: "cube-centred",
+        symmetric: true,
+        quintic: false,
+    },
+    Config {
+        name: "particle-centred",
+        sorted: true,
+        pairs: "particle-centred",
+        symmetric: true,
+        quintic: false,
+    },
+    Config {
+        name: "non-symmetric",
+        sorted: true,
+        pairs: "cube-centred",
+        symmetric: false,
+        quintic: false,
+    },
+    Config {
+        name: "quintic",
+        sorted: true,
+        pairs: "cube-centred",
+        symmetric: true,
+        quintic: true,
+    },
+];
+
+/// The case text of a periodic box of `n`^D particles.
+pub fn periodic_box_case(dimension: usize, n: usize, config: &Config) -> String {
+    let dx = 1.0 / n as f64;
+    let v = |x: f64| vec![format!("{x:?}"); dimension].join(", ");
+    format!(
+        r#"name = "bench-box-{dimension}d"
+dimension = {dimension}
+dx = {dx:?}
+kernel = "{kernel}"
+domain = {{ min = [{zero}], max = [{one}], periodic = [{periodic}] }}
+physics = {{ background_pressure = 1000.0 }}
+time = {{ end_time = 1.0, output_interval = 1.0 }}
+numerics = {{ sorted = {sorted}, pairs = "{pairs}", symmetric = {symmetric} }}
+[[phase]]
+name = "liquid"
+kind = "liquid"
+rest_density = 1000.0
+viscosity = 1e-3
+gamma = 7.0
+[[fluid]]
+phase = "liquid"
+shape = {{ type = "box", min = [{zero}], max = [{one}] }}
+velocity = {{ type = "random", amplitude = 0.1, seed = 42 }}
+"#,
+        kernel = if config.quintic {
+            "quintic"
+        } else {
+            "wendland"
+        },
+        zero = v(0.0),
+        one = v(1.0),
+        periodic = vec!["true"; dimension].join(", "),
+        sorted = config.sorted,
+        pairs = config.pairs,
+        symmetric = config.symmetric,
+    )
+}
+
+fn shuffle<const D: usize, K: Kernel<D>>(sim: &mut Simulation<D, K>) {
+    let p = &mut sim.parts;
+    let mut perm: Vec<usize> = (0..p.n_real).collect();
+    perm.shuffle(&mut ChaCha8Rng::seed_from_u64(7));
+    p.pos = perm.iter().map(|&k| p.pos[k]).collect();
+    p.vel = perm.iter().map(|&k| p.vel[k]).collect();
+    p.mass = perm.iter().map(|&k| p.mass[k]).collect();
+    p.phase = perm.iter().map(|&k| p.phase[k]).collect();
+    p.particle_id = perm.iter().map(|&k| p.particle_id[k]).collect();
+}
+
+/// Result of one configuration.
+pub struct BenchResult {
+    pub particles: usize,
+    pub steps: u64,
+    pub us_per_particle_step: f64,
+    /// (phase name, µs per particle-step) of the timed steps.
+    pub breakdown: Vec<(&'static str, f64)>,
+    pub pairs_per_particle: f64,
+}
+
+fn time_sim<const D: usize, K: Kernel<D>>(
+    case: &Case,
+    steps: u64,
+) -> Result<BenchResult, CaseError> {
+    let mut sim = simulation_from_case::<D, K>(case, None)?;
+    shuffle(&mut sim);
+    let blow = |e: crate::sim::BlowUp| case.invalid("bench", e.to_string());
+    sim.initialize().map_err(blow)?;
+    sim.step().map_err(blow)?;
+    sim.timers.reset();
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        sim.step().map_err(blow)?;
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let n = sim.parts.n_real;
+    let per = |s: f64| s * 1e6 / (n as f64 * steps as f64);
+    Ok(BenchResult {
+        particles: n,
+        steps,
+        us_per_particle_step: per(wall),
+        breakdown: TimerPhase::ALL
+            .iter()
+            .map(|&ph| (ph.name(), per(sim.timers.get(ph).as_secs_f64())))
+            .collect(),
+        pairs_per_particle: sim.pair_count() as f64 / n as f64,
+    })
+}
+
+/// Time one configuration on a `n`^D box.
+pub fn bench_config(
+    dimension: usize,
+    n: usize,
+    steps: u64,
+    config: &Config,
+) -> Result<BenchResult, CaseError> {
+    let text = periodic_box_case(dimension, n, config);
+    let case = Case::parse(&text, Path::new("(benchmark case)"))?;
+    match (dimension, config.quintic) {
+        (2, false) => time_sim::<2, Wendland>(&case, steps),
+        (2, true) => time_sim::<2, Quintic>(&case, steps),
+        (_, false) => time_sim::<3, Wendland>(&case, steps),
+        (_, true) => time_sim::<3, Quintic>(&case, steps),
+    }
+}
+
+/// All configurations in 3D and 2D, printed in the `bench …` line format plus the breakdown.
+pub fn run_benchmarks(quick: bool) -> Result<(), CaseError> {
+    let (n3, n2, steps) = if quick { (24, 128, 10) } else { (64, 512, 50) };
+    for (dim, n) in [(3, n3), (2, n2)] {
+        for config in &CONFIGS {
+            let r = bench_config(dim, n, steps, config)?;
+            println!(
+                "bench {} dim={dim} particles={} steps={} us_per_particle_step={:.4}",
+                config.name, r.particles, r.steps, r.us_per_particle_step
+            );
+            let parts: Vec<String> = r
+                .breakdown
+                .iter()
+                .map(|(name, us)| format!("{name}={us:.4}"))
+                .collect();
+            println!(
+                "  breakdown us_per_particle_step: {} (pairs per particle {:.1})",
+                parts.join(" "),
+                r.pairs_per_particle
+            );
+        }
+    }
+    Ok(())
+}

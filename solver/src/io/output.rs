@@ -1,0 +1,71 @@
+//! The output series of a run: one H5Part file `<case name>.h5part` in the output directory,
+//! with the file attributes of DESIGN.md §2, growing one complete step at a time.
+
+use super::fields::{real_fields, ID_FIELD, PHASE_FIELD};
+use super::IoError;
+use crate::case::Case;
+use crate::math::Real;
+use crate::particles::{Particles, PhaseTable};
+use sph_h5part::{Writer, WriterOptions};
+use std::path::{Path, PathBuf};
+
+/// Path of the output series of `case` in `dir`.
+pub fn series_path(dir: &Path, case: &Case) -> PathBuf {
+    dir.join(format!("{}.h5part", case.name))
+}
+
+/// Open (or create) the series in `dir` and set the file attributes.
+pub fn open_series(dir: &Path, case: &Case, phases: &PhaseTable) -> Result<Writer, IoError> {
+    std::fs::create_dir_all(dir).map_err(|source| IoError::Directory {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let mut w = Writer::open_series(series_path(dir, case), WriterOptions::default())?;
+    w.set_attr("case", case.name.as_str())?;
+    w.set_attr("dimension", case.dimension as u64)?;
+    w.set_attr("dx", case.dx)?;
+    w.set_attr("kernel", case.kernel.name())?;
+    w.set_attr("h", case.h())?;
+    let names: Vec<String> = phases.phases.iter().map(|p| p.name.clone()).collect();
+    w.set_attr("phase_names", names)?;
+    let rho: Vec<Real> = phases.phases.iter().map(|p| p.rest_density).collect();
+    w.set_attr("phase_rest_density", rho)?;
+    let eta: Vec<Real> = phases.phases.iter().map(|p| p.viscosity).collect();
+    w.set_attr("phase_viscosity", eta)?;
+    let c: Vec<Real> = phases.phases.iter().map(|p| p.sound_speed).collect();
+    w.set_attr("phase_sound_speed", c)?;
+    w.set_attr(
+        "code_version",
+        concat!("sph-solver ", env!("CARGO_PKG_VERSION")),
+    )?;
+    w.set_attr("case_toml", case.source_text.as_str())?;
+    Ok(w)
+}
+
+/// Write the owned particles as output step `index`.
+pub fn write_step<const D: usize>(
+    w: &mut Writer,
+    index: u64,
+    time: Real,
+    solver_step: u64,
+    parts: &Particles<D>,
+    phases: &PhaseTable,
+) -> Result<(), IoError> {
+    let n = parts.n_real;
+    let mut step = w.begin_step(index, time, solver_step)?;
+    let mut buf: Vec<Real> = Vec::with_capacity(n);
+    for f in real_fields::<D>() {
+        buf.clear();
+        buf.extend((0..n).map(|i| (f.get)(parts, phases, i)));
+        step.write(f.name, &buf)?;
+    }
+    step.write(PHASE_FIELD.0, &parts.phase[..n])?;
+    step.write(ID_FIELD.0, &parts.particle_id[..n])?;
+    let units: Vec<String> = real_fields::<D>()
+        .iter()
+        .map(|f| format!("{}={}", f.name, f.unit))
+        .collect();
+    step.set_attr("units", units)?;
+    step.commit()?;
+    Ok(())
+}

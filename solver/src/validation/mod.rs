@@ -1,0 +1,143 @@
+//! Validation cases against analytic solutions and experiments (issue 3 §6–7).
+//!
+//! Each case is a function from a [`Case`] (a sample file, possibly at another dx) to a
+//! [`Measurement`]: the checks with their acceptance bars and the curves to plot. The tests run
+//! them at CI size; `sph-solve validate` runs them at the samples' full resolution and writes
+//! `docs/validation/README.md` with one PNG per case.
+
+pub mod cases;
+mod plot;
+mod report;
+
+pub use report::run_all;
+
+use crate::case::{Case, CaseError};
+use crate::math::Real;
+use std::path::PathBuf;
+
+/// One acceptance check of a case.
+#[derive(Clone, Debug)]
+pub struct Check {
+    pub quantity: String,
+    pub reference: String,
+    /// The check passes when `measured ≤ bar`.
+    pub bar: Real,
+    pub measured: Real,
+    /// How the bar and measurement are shown (e.g. "%", "dx", "relative").
+    pub unit: Unit,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Unit {
+    Percent,
+    Dx,
+    Relative,
+}
+
+impl Unit {
+    pub fn show(self, v: Real) -> String {
+        match self {
+            Unit::Percent => format!("{:.2} %", 100.0 * v),
+            Unit::Dx => format!("{v:.4} dx"),
+            Unit::Relative => format!("{v:.2e}"),
+        }
+    }
+}
+
+impl Check {
+    pub fn passed(&self) -> bool {
+        self.measured <= self.bar
+    }
+}
+
+/// A plotted curve.
+#[derive(Clone, Debug)]
+pub struct Series {
+    pub label: String,
+    pub points: Vec<(Real, Real)>,
+    /// Markers (simulation particles, experiment) rather than a line.
+    pub markers: bool,
+}
+
+#[derive(Clone, Debug)]
+pub struct Plot {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+}
+
+/// The outcome of one validation case.
+#[derive(Clone, Debug)]
+pub struct Measurement {
+    pub case: String,
+    pub checks: Vec<Check>,
+    pub resolution: String,
+    pub wall_seconds: Real,
+    pub plot: Option<Plot>,
+}
+
+impl Measurement {
+    pub fn passed(&self) -> bool {
+        self.checks.iter().all(Check::passed)
+    }
+
+    /// A readable summary for test failures.
+    pub fn summary(&self) -> String {
+        let checks: Vec<String> = self
+            .checks
+            .iter()
+            .map(|c| {
+                format!(
+                    "{}: {} (bar {}) {}",
+                    c.quantity,
+                    c.unit.show(c.measured),
+                    c.unit.show(c.bar),
+                    if c.passed() { "ok" } else { "FAILED" }
+                )
+            })
+            .collect();
+        format!("{} [{}]: {}", self.case, self.resolution, checks.join("; "))
+    }
+}
+
+/// The repository's `samples/` directory.
+pub fn samples_dir() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../samples"))
+}
+
+/// A sample case, optionally at another dx.
+pub fn sample(name: &str, dx: Option<Real>) -> Result<Case, CaseError> {
+    let case = Case::load(&samples_dir().join(format!("{name}.toml")))?;
+    match dx {
+        Some(dx) => case.with_dx(dx),
+        None => Ok(case),
+    }
+}
+
+/// The dam-break front reference (time s, front m), from the crate's test data.
+pub fn dambreak_reference() -> Result<Vec<(Real, Real)>, std::io::Error> {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/dambreak-2d-front-koshizuka-oka-1996.csv"
+    );
+    let text = std::fs::read_to_string(path)?;
+    let mut out = Vec::new();
+    for line in text.lines() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') || line.starts_with("time") {
+            continue;
+        }
+        let mut it = line.split(',').map(|s| s.trim().parse::<Real>());
+        match (it.next(), it.next()) {
+            (Some(Ok(t)), Some(Ok(x))) => out.push((t, x)),
+            _ => {
+                return Err(std::io::Error::new(
+                    std::io::ErrorKind::InvalidData,
+                    format!("{path}: bad line {line:?}"),
+                ))
+            }
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,230 @@
+//! The `sph-solve` command line: init output read by h5py, bitwise restart, the blow-up guard
+//! and case-file errors.
+
+use std::path::Path;
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_sph-solve");
+const PYTHON: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../.venv/bin/python");
+
+/// A small case with walls, a periodic axis, gravity and random velocities.
+const CASE: &str = r#"name = "cli-box"
+dimension = 2
+dx = 0.04
+domain = { min = [0.0, -0.16], max = [0.8, 0.8], periodic = [true, false] }
+physics = { gravity = [0.0, -9.81], artificial_viscosity = 0.02 }
+time = { end_time = 1.0, output_interval = 0.01 }
+[[phase]]
+name = "water"
+kind = "liquid"
+rest_density = 1000.0
+viscosity = 1.0e-3
+gamma = 7.0
+[[fluid]]
+phase = "water"
+shape = { type = "box", min = [-1.0, 0.0], max = [2.0, 0.4] }
+velocity = { type = "random", amplitude = 0.3, seed = 5 }
+[[wall]]
+shape = { type = "box", min = [-1.0, 0.0], max = [2.0, 10.0] }
+side = "outside"
+"#;
+
+fn write_case(dir: &Path, text: &str) -> std::path::PathBuf {
+    let p = dir.join("case.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn solve(args: &[&str]) -> std::process::Output {
+    Command::new(BIN)
+        .args(args)
+        .output()
+        .expect("run sph-solve")
+}
+
+fn python(script: &str) -> String {
+    assert!(
+        Path::new(PYTHON).exists(),
+        "the project virtualenv is missing at {PYTHON} (make test creates it)"
+    );
+    let out = Command::new(PYTHON)
+        .arg("-c")
+        .arg(script)
+        .output()
+        .expect("run python");
+    assert!(
+        out.status.success(),
+        "python failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn init_writes_step_zero_that_h5py_reads() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = write_case(dir.path(), CASE);
+    let out = dir.path().join("out");
+    let r = solve(&[
+        "init",
+        case.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let file = out.join("cli-box.h5part");
+    let report = python(&format!(
+        r##"
+import h5py, numpy as np
+f = h5py.File({file:?}, "r")
+s = f["Step#0"]
+n = len(s["x"])
+assert all(len(s[k]) == n for k in ["x","y","z","vx","vy","vz","rho","p","m","phase","id"])
+assert s.attrs["TimeValue"] == 0.0 and s.attrs["Step"] == 0
+assert (s["z"][:] == 0).all()
+ids = s["id"][:]
+assert len(np.unique(ids)) == n
+ph = s["phase"][:]
+names = [x.decode() if isinstance(x, bytes) else x for x in f.attrs["phase_names"]]
+assert names[1] == "water" and names[2] == "wall", names
+assert f.attrs["dimension"] == 2 and f.attrs["kernel"] in ("wendland", b"wendland")
+assert abs(f.attrs["h"] - 1.3 * 0.04) < 1e-12
+y = s["y"][:]
+# walls at least one cut-off (2.6 dx) thick below the water (a particle fills dx/2 around it)
+assert y[ph == 2].min() - 0.02 <= -2.6 * 0.04
+print(n, (ph == 1).sum(), (ph == 2).sum())
+"##
+    ));
+    let counts: Vec<usize> = report
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    // 20 × 10 water particles and 3 wall layers of 20 below.
+    assert_eq!(counts[1], 200, "{report}");
+    assert_eq!(counts[2], 60, "{report}");
+}
+
+fn datasets(file: &Path, step: &str) -> String {
+    python(&format!(
+        r##"
+import h5py, hashlib
+f = h5py.File({file:?}, "r")
+s = f[{step:?}]
+for k in sorted(s.keys()):
+    print(k, hashlib.sha256(s[k][:].tobytes()).hexdigest())
+print("t", s.attrs["TimeValue"].hex() if hasattr(s.attrs["TimeValue"], "hex") else float(s.attrs["TimeValue"]).hex(), s.attrs["Step"])
+"##
+    ))
+}
+
+fn last_step(file: &Path) -> String {
+    python(&format!(
+        r##"
+import h5py
+f = h5py.File({file:?}, "r")
+print(max(f.keys(), key=lambda k: int(k.split("#")[1])))
+"##
+    ))
+    .trim()
+    .to_string()
+}
+
+#[test]
+fn restart_continues_bitwise_identically() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = write_case(dir.path(), CASE);
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let c = case.to_str().unwrap();
+    let r = solve(&["run", c, "--out", a.to_str().unwrap(), "--steps", "40"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let r = solve(&["run", c, "--out", b.to_str().unwrap(), "--steps", "17"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let fb = b.join("cli-box.h5part");
+    let from = last_step(&fb);
+    let index = from.trim_start_matches("Step#");
+    let r = solve(&[
+        "run",
+        "--restart",
+        b.to_str().unwrap(),
+        "--from-step",
+        index,
+        "--steps",
+        "23",
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let fa = a.join("cli-box.h5part");
+    let (sa, sb) = (last_step(&fa), last_step(&fb));
+    let (da, db) = (datasets(&fa, &sa), datasets(&fb, &sb));
+    assert!(da.contains(" 40\n"), "{da}");
+    assert_eq!(da, db, "restarted run differs from the uninterrupted one");
+}
+
+#[test]
+fn blow_up_stops_with_a_diagnosis_and_keeps_the_last_good_output() {
+    let dir = tempfile::tempdir().unwrap();
+    // An acoustic CFL factor of 8 is far beyond the stability limit.
+    let case = write_case(
+        dir.path(),
+        &CASE.replace(
+            "output_interval = 0.01 }",
+            "output_interval = 0.002, cfl = 8.0 }",
+        ),
+    );
+    let out = dir.path().join("out");
+    let r = solve(&[
+        "run",
+        case.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--steps",
+        "2000",
+    ]);
+    assert!(!r.status.success(), "an unstable run must fail");
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("blow-up") && err.contains("particle id"),
+        "{err}"
+    );
+    assert!(err.contains("last good output is step"), "{err}");
+    let file = out.join("cli-box.h5part");
+    let check = python(&format!(
+        r##"
+import h5py, numpy as np
+f = h5py.File({file:?}, "r")
+steps = sorted(f.keys(), key=lambda k: int(k.split("#")[1]))
+assert all(k.startswith("Step#") for k in steps), steps
+for k in steps:
+    s = f[k]
+    assert np.isfinite(s["x"][:]).all() and np.isfinite(s["vx"][:]).all()
+print(len(steps))
+"##
+    ));
+    assert!(check.trim().parse::<usize>().unwrap() >= 1);
+}
+
+#[test]
+fn bad_case_files_fail_with_the_key_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = write_case(
+        dir.path(),
+        &CASE.replace("gamma = 7.0", "gamma = 7.0\ncolour = 1"),
+    );
+    let r = solve(&[
+        "init",
+        case.to_str().unwrap(),
+        "--out",
+        dir.path().join("o").to_str().unwrap(),
+    ]);
+    assert!(!r.status.success());
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("colour") && err.contains("case.toml"), "{err}");
+    assert!(!dir.path().join("o").join("cli-box.h5part").exists());
+    let missing = solve(&[
+        "init",
+        "/nonexistent/case.toml",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(!missing.status.success());
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("/nonexistent/case.toml"));
+}
