@@ -7,14 +7,16 @@
 //! 1. wrap coordinates into the periodic box and sort the particles along a Morton curve, so
 //!    that contiguous index ranges are compact regions of space;
 //! 2. build one `kiddo` immutable kd-tree over the sorted points;
-//! 3. split the index range into blocks (a few per rayon thread); each thread runs radius
-//!    queries for its block's particles and unions links whose both ends are in the block in its
-//!    own slice of the global union–find (union by rank, path compression), and collects the
-//!    links that leave the block;
+//! 3. split the index range into blocks (a few per rayon thread); each thread walks its block
+//!    in groups of eight consecutive particles, runs one kd-tree radius query per group (its
+//!    bounding sphere grown by the link length) and tests the candidates against each member;
+//!    links whose both ends are in the block are unioned in the thread's own slice of the
+//!    global union–find (union by rank, path compression), links that leave the block are
+//!    collected;
 //! 4. union the collected cross-block links sequentially, then number the components.
 //!
-//! Periodic axes: a particle within the link length of a periodic face also queries the tree
-//! at its image shifted by ± the period; the kd-tree only proposes candidates (radius enlarged
+//! Periodic axes: a group within reach of a periodic face also queries the tree at its image
+//! shifted by ± the period; the kd-tree only proposes candidates (radius enlarged
 //! by a relative 1e-9) and [`crate::math::distance2`], exactly antisymmetric, makes the final
 //! decision. The brute-force twin uses the same decision function on all pairs, so both agree
 //! exactly, not just up to round-off. A period must exceed twice the link length.
@@ -31,6 +33,11 @@ use crate::union_find::UnionFind;
 
 /// Relative enlargement of the kd-tree query radius; the exact test follows.
 pub(crate) const CANDIDATE_SLACK: Real = 1e-9;
+
+/// Consecutive (Morton-sorted) particles that share one kd-tree query: the query sphere is
+/// their bounding sphere grown by the link length, and the candidates are then tested against
+/// each member. Eight members keep the sphere small while dividing the traversals by eight.
+const GROUP_LEN: u32 = 8;
 
 /// Borrowed positions, structure of arrays. `z` is ignored (and may be empty) in 2D.
 #[derive(Clone, Copy, Debug)]
@@ -302,12 +309,12 @@ pub(crate) fn components_kdtree<const K: usize>(
     let lengths = periodic.lengths::<K>();
     let link = params.link_length;
     let r2 = link * link;
-    let r2_candidates = r2 * (1.0 + CANDIDATE_SLACK);
     let mut forest = UnionFind::new(n);
     let blocks_per_thread = 4;
     let block_len = n
         .div_ceil(rayon::current_num_threads() * blocks_per_thread)
-        .max(256);
+        .max(256)
+        .next_multiple_of(GROUP_LEN as usize);
     let cross_links: Vec<Vec<(u32, u32)>> = forest
         .blocks_mut(block_len)
         .into_par_iter()
@@ -315,25 +322,39 @@ pub(crate) fn components_kdtree<const K: usize>(
             let range = block.range();
             let mut cross = Vec::new();
             let mut images = Images::<K>::default();
-            for k in range.clone() {
-                let p = &sorted[k as usize];
-                images.fill(p, periodic, link);
+            let mut candidates: Vec<u32> = Vec::new();
+            let mut g0 = range.start;
+            while g0 < range.end {
+                let g1 = (g0 + GROUP_LEN).min(range.end);
+                let group = &sorted[g0 as usize..g1 as usize];
+                let (centre, radius) = bounding_sphere(group);
+                let reach = radius + link;
+                images.fill(&centre, periodic, reach);
+                candidates.clear();
                 for q in images.as_slice() {
                     tree.query(q)
-                        .within::<SquaredEuclidean<Real>>(r2_candidates)
+                        .within::<SquaredEuclidean<Real>>(reach * reach * (1.0 + CANDIDATE_SLACK))
                         .unsorted()
                         .visit(|hit| {
-                            let j = hit.item;
-                            if j <= k || distance2(p, &sorted[j as usize], &lengths) >= r2 {
-                                return;
-                            }
-                            if range.contains(&j) {
-                                block.union(k, j);
-                            } else {
-                                cross.push((k, j));
+                            if hit.item > g0 {
+                                candidates.push(hit.item);
                             }
                         });
                 }
+                for &j in &candidates {
+                    let pj = &sorted[j as usize];
+                    for k in g0..g1.min(j) {
+                        if distance2(&sorted[k as usize], pj, &lengths) >= r2 {
+                            continue;
+                        }
+                        if range.contains(&j) {
+                            block.union(k, j);
+                        } else {
+                            cross.push((k, j));
+                        }
+                    }
+                }
+                g0 = g1;
             }
             cross
         })
@@ -372,6 +393,26 @@ fn components_brute<const K: usize>(
         }
     }
     forest.into_components()
+}
+
+/// Centre of the bounding box of `points` and the largest distance from it to a point.
+fn bounding_sphere<const K: usize>(points: &[[Real; K]]) -> ([Real; K], Real) {
+    let mut lo = points[0];
+    let mut hi = points[0];
+    for p in &points[1..] {
+        for a in 0..K {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    let centre: [Real; K] = std::array::from_fn(|a| 0.5 * (lo[a] + hi[a]));
+    let no_period = [0.0; K];
+    let r2 = points
+        .iter()
+        .map(|p| distance2(&centre, p, &no_period))
+        .fold(0.0, Real::max);
+    // Round-off margin: the exact test decides, the sphere only must not be too small.
+    (centre, r2.sqrt() * (1.0 + 1e-9))
 }
 
 /// The query point and its periodic images that can reach across a face (up to 3^K).

@@ -18,6 +18,7 @@
 //!   frequency of wall-attached liquid, by shared particle ids.
 
 pub mod ccl;
+pub mod cli;
 pub mod csv;
 pub mod droplet_file;
 pub mod eigen;
@@ -39,7 +40,7 @@ pub use ccl::{
 pub use csv::{read_csv, write_csv, CsvError, CsvWriter, CSV_COLUMNS};
 pub use droplet_file::DropletFileWriter;
 pub use error::{Error, Result};
-pub use math::{Dim, Periodic, Real};
+pub use math::{Dim, Periodic, Real, AXIS_NAMES};
 pub use particles::ParticleSet;
 pub use records::{
     droplet_records, wall_contact, wall_contact_brute_force, DropletRecord, RecordParams,

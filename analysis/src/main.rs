@@ -1,1 +1,340 @@
-fn main() {}
+//! `sph-analysis`: droplets, statistics and tracking from H5Part output (thin shell over the
+//! `sph_analysis` library).
+
+mod bench;
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use sph_analysis::cli::{parse_bins, parse_periodic, parse_region, StepRange};
+use sph_analysis::{
+    analyze_step_resolved, read_csv, resolve, statistics, write_statistics, Bins, CsvWriter, Dim,
+    DropletFileWriter, Params, StatsFilter, TrackParams, Tracker, AXIS_NAMES,
+};
+
+#[derive(Parser)]
+#[command(
+    name = "sph-analysis",
+    version,
+    about = "Spray analysis of SPH output: droplets, size statistics, breakup tracking"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Label the liquid into droplets and write one row per droplet per step.
+    Droplets {
+        /// H5Part file(s) of one series, in time order.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        #[command(flatten)]
+        analysis: AnalysisArgs,
+        /// Droplet table (CSV).
+        #[arg(long, short)]
+        output: PathBuf,
+        /// Also write the records as an H5Part/HDF5 file.
+        #[arg(long)]
+        hdf5: Option<PathBuf>,
+    },
+    /// Size statistics of droplet tables: table on stdout, CSVs and PNG plots.
+    Stats {
+        /// Droplet table(s) written by `sph-analysis droplets`.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Steps to include (a single `A:B` range or a list).
+        #[arg(long)]
+        steps: Option<StepRange>,
+        /// Keep droplets with diameter ≥ this [m] (e.g. 14e-6).
+        #[arg(long)]
+        min_diameter: Option<f64>,
+        /// Keep droplets with diameter ≤ this [m].
+        #[arg(long)]
+        max_diameter: Option<f64>,
+        /// Drop droplets touching a wall.
+        #[arg(long)]
+        detached_only: bool,
+        /// Keep droplets centred in `x0,y0,z0:x1,y1,z1`.
+        #[arg(long)]
+        region: Option<String>,
+        /// Histogram bins `lo:hi:n` [m]; default 20 bins from 0 to the largest diameter.
+        #[arg(long)]
+        bins: Option<String>,
+        /// Logarithmic bins (lo > 0).
+        #[arg(long)]
+        log_bins: bool,
+        /// Directory for stats_*.csv and the PNG plots.
+        #[arg(long)]
+        output_dir: Option<PathBuf>,
+        /// Write the CSVs only.
+        #[arg(long)]
+        no_plots: bool,
+    },
+    /// Link droplets of consecutive steps by shared particle ids: events, trajectories.
+    Track {
+        /// H5Part file(s) of one series, in time order.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        #[command(flatten)]
+        analysis: AnalysisArgs,
+        /// Link droplets sharing at least this many particles.
+        #[arg(long, default_value_t = 1)]
+        min_shared: u64,
+        /// Directory for events.csv and trajectories.csv.
+        #[arg(long)]
+        output_dir: PathBuf,
+    },
+    /// Benchmark CCL and records against SciPy (a program, prints figures).
+    Bench(bench::BenchArgs),
+    /// One measurement of the benchmark in a fresh process (used by `bench`).
+    #[command(hide = true)]
+    BenchCase(bench::CaseArgs),
+}
+
+#[derive(Args)]
+struct AnalysisArgs {
+    /// Steps (e.g. `10:20`, `0:100:10`, `5,7`); default all.
+    #[arg(long)]
+    steps: Option<StepRange>,
+    /// Link length in units of dx.
+    #[arg(long, default_value_t = 1.5)]
+    link: f64,
+    /// Particle spacing (default: the file attribute `dx`).
+    #[arg(long)]
+    dx: Option<f64>,
+    /// Dimension 2 or 3 (default: the file attribute `dimension`, else 3).
+    #[arg(long)]
+    dim: Option<u64>,
+    /// Phase(s) analysed as droplets.
+    #[arg(long = "phase", default_values_t = [1u8])]
+    phases: Vec<u8>,
+    /// Phase(s) that are walls.
+    #[arg(long = "wall-phase", default_values_t = [2u8])]
+    wall_phases: Vec<u8>,
+    /// Periodic axis `AXIS=LO:HI` (repeatable), e.g. `z=0:0.004`.
+    #[arg(long = "periodic")]
+    periodic: Vec<String>,
+    /// Out-of-core labelling with this many slabs.
+    #[arg(long)]
+    slabs: Option<usize>,
+    /// Slab axis: x, y or z.
+    #[arg(long, default_value = "x")]
+    slab_axis: String,
+    /// Elements per streamed read.
+    #[arg(long, default_value_t = 1 << 18)]
+    chunk: usize,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+impl AnalysisArgs {
+    fn params(&self) -> Result<Params> {
+        let dim = match self.dim {
+            None => None,
+            Some(d) => {
+                Some(Dim::from_count(d).with_context(|| format!("--dim {d}: must be 2 or 3"))?)
+            }
+        };
+        let slab_axis = AXIS_NAMES
+            .iter()
+            .position(|a| *a == self.slab_axis)
+            .with_context(|| format!("--slab-axis {}: must be x, y or z", self.slab_axis))?;
+        Ok(Params {
+            link: self.link,
+            dx: self.dx,
+            dim,
+            phases: self.phases.clone(),
+            wall_phases: self.wall_phases.clone(),
+            periodic: parse_periodic(&self.periodic).map_err(anyhow::Error::msg)?,
+            chunk_len: self.chunk.max(1),
+            slabs: self.slabs,
+            slab_axis,
+            keep_particle_ids: false,
+        })
+    }
+
+    /// Opens every input and lists its selected steps.
+    fn plan(&self, inputs: &[PathBuf]) -> Result<Vec<(sph_h5part::Reader, Vec<u64>)>> {
+        let range = self.steps.clone().unwrap_or_else(StepRange::all);
+        let mut plan = Vec::new();
+        for path in inputs {
+            let reader = sph_h5part::Reader::open(path)?;
+            let steps = range.select(&reader.steps()?);
+            plan.push((reader, steps));
+        }
+        if plan.iter().all(|(_, s)| s.is_empty()) {
+            bail!("no step of {inputs:?} is in the selected range");
+        }
+        Ok(plan)
+    }
+
+    fn progress(&self, total: usize) -> ProgressBar {
+        if self.quiet {
+            return ProgressBar::hidden();
+        }
+        let bar = ProgressBar::new(total as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} steps {msg}")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        bar
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("sph-analysis: error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Droplets {
+            inputs,
+            analysis,
+            output,
+            hdf5,
+        } => {
+            let params = analysis.params()?;
+            let plan = analysis.plan(&inputs)?;
+            let bar = analysis.progress(plan.iter().map(|p| p.1.len()).sum());
+            let mut csv = CsvWriter::create(&output)?;
+            let mut h5 = hdf5.as_ref().map(DropletFileWriter::create).transpose()?;
+            let mut droplets = 0;
+            for (reader, steps) in &plan {
+                let resolved = resolve(reader, &params)?;
+                for &step in steps {
+                    let a = analyze_step_resolved(reader, step, &params, &resolved)?;
+                    csv.write(&a.records)?;
+                    if let Some(h5) = h5.as_mut() {
+                        h5.write_step(step, a.time, &a.records)?;
+                    }
+                    droplets += a.records.len();
+                    bar.set_message(format!("step {step}: {} droplets", a.records.len()));
+                    bar.inc(1);
+                }
+            }
+            bar.finish_and_clear();
+            csv.finish()?;
+            if let Some(h5) = h5 {
+                h5.finish()?;
+            }
+            println!("{droplets} droplet records written to {}", output.display());
+            Ok(())
+        }
+        Command::Stats {
+            inputs,
+            steps,
+            min_diameter,
+            max_diameter,
+            detached_only,
+            region,
+            bins,
+            log_bins,
+            output_dir,
+            no_plots,
+        } => {
+            let mut records = Vec::new();
+            for p in &inputs {
+                records.extend(read_csv(p)?);
+            }
+            let steps_filter = match &steps {
+                None => None,
+                Some(r) => Some(
+                    r.bounds()
+                        .context("--steps for stats must be one range `A:B`")?,
+                ),
+            };
+            let filter = StatsFilter {
+                steps: steps_filter,
+                min_diameter,
+                max_diameter,
+                detached_only,
+                region: region
+                    .as_deref()
+                    .map(parse_region)
+                    .transpose()
+                    .map_err(anyhow::Error::msg)?,
+            };
+            let (lo, hi, n) = match bins {
+                Some(b) => parse_bins(&b).map_err(anyhow::Error::msg)?,
+                None => {
+                    let dmax = records
+                        .iter()
+                        .filter(|r| filter.accepts(r))
+                        .map(|r| r.diameter)
+                        .fold(0.0f64, f64::max);
+                    let lo = if log_bins { dmax * 1e-2 } else { 0.0 };
+                    (lo, if dmax > 0.0 { dmax * 1.0001 } else { 1.0 }, 20)
+                }
+            };
+            let bins = if log_bins {
+                Bins::logarithmic(lo, hi, n)?
+            } else {
+                Bins::linear(lo, hi, n)?
+            };
+            let stats = statistics(&records, &filter, &bins);
+            println!("{stats}");
+            if let Some(dir) = output_dir {
+                for p in write_statistics(&stats, &dir, !no_plots)? {
+                    println!("wrote {}", p.display());
+                }
+            }
+            Ok(())
+        }
+        Command::Track {
+            inputs,
+            analysis,
+            min_shared,
+            output_dir,
+        } => {
+            let mut params = analysis.params()?;
+            params.keep_particle_ids = true;
+            let plan = analysis.plan(&inputs)?;
+            let bar = analysis.progress(plan.iter().map(|p| p.1.len()).sum());
+            let mut tracker = Tracker::new(TrackParams { min_shared });
+            for (reader, steps) in &plan {
+                let resolved = resolve(reader, &params)?;
+                for &step in steps {
+                    let a = analyze_step_resolved(reader, step, &params, &resolved)?;
+                    let events = tracker.push(reader.path(), &a)?.len();
+                    bar.set_message(format!("step {step}: {events} events"));
+                    bar.inc(1);
+                }
+            }
+            bar.finish_and_clear();
+            let t = tracker.finish();
+            let breakups = t
+                .events
+                .iter()
+                .filter(|e| e.kind == sph_analysis::EventKind::Breakup)
+                .count();
+            println!(
+                "{} events ({breakups} breakups, {} coalescences), {} trajectory points",
+                t.events.len(),
+                t.events.len() - breakups,
+                t.trajectories.len()
+            );
+            println!(
+                "wall-attached liquid: {} shedding breakups in {:.6e} s: frequency {:.6e} Hz",
+                t.wall_breakups, t.duration, t.wall_breakup_frequency
+            );
+            for p in t.write(&output_dir)? {
+                println!("wrote {}", p.display());
+            }
+            Ok(())
+        }
+        Command::Bench(args) => bench::run(&args),
+        Command::BenchCase(args) => bench::run_case(&args),
+    }
+}
