@@ -71,11 +71,32 @@ fn spray(n: usize) -> Vec<Point3> {
     pts
 }
 
-fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, f64) {
+/// User + system CPU seconds of this process (all threads) from /proc/self/stat.
+fn cpu_seconds() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the parenthesized command name; utime and stime are fields 14 and 15.
+    let rest = s.rsplit_once(')').map_or("", |r| r.1);
+    let f: Vec<f64> = rest
+        .split_whitespace()
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    // Clock ticks: USER_HZ is 100 on Linux.
+    f.get(11)
+        .zip(f.get(12))
+        .map_or(f64::NAN, |(u, s)| (u + s) / 100.0)
+}
+
+/// Wall time, CPU time and peak memory of one phase. Wall time is what the goals are about;
+/// CPU time shows how much of it was this process when the machine is shared.
+fn timed<T>(f: impl FnOnce() -> T) -> (T, [f64; 3]) {
     reset_peak();
+    let c = cpu_seconds();
     let t = Instant::now();
     let v = f();
-    (v, t.elapsed().as_secs_f64(), peak_mib())
+    (
+        v,
+        [t.elapsed().as_secs_f64(), cpu_seconds() - c, peak_mib()],
+    )
 }
 
 const SPLASH: &str = r#"
@@ -85,13 +106,14 @@ import pysplashsurf
 pts = np.fromfile(sys.argv[1], dtype='<f8').reshape(-1, 3)
 cell = float(sys.argv[2])
 base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-t = time.perf_counter()
-r = pysplashsurf.reconstruct_surface(pts, particle_radius=0.5, rest_density=1000.0,
+t, c = time.perf_counter(), time.process_time()
+# particle_radius: the sphere of volume dx³, so the normalized density is 1 in the bulk.
+r = pysplashsurf.reconstruct_surface(pts, particle_radius=(3 / (4 * np.pi)) ** (1 / 3), rest_density=1000.0,
     smoothing_length=1.2, cube_size=cell, iso_surface_threshold=0.5, multi_threading=True)
-dt = time.perf_counter() - t
+dt, dc = time.perf_counter() - t, time.process_time() - c
 peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 m = r.mesh
-print(f"{dt:.3f} {peak / 1024:.1f} {(peak - base) / 1024:.1f} {len(m.triangles)}")
+print(f"{dt:.3f} {dc:.3f} {peak / 1024:.1f} {(peak - base) / 1024:.1f} {len(m.triangles)}")
 "#;
 
 const GUDHI: &str = r#"
@@ -99,10 +121,10 @@ import sys, time, resource
 import numpy as np, gudhi
 pts = np.fromfile(sys.argv[1], dtype='<f8').reshape(-1, 3)
 a2 = float(sys.argv[2]) ** 2
-t = time.perf_counter()
+t, c = time.perf_counter(), time.process_time()
 st = gudhi.AlphaComplex(points=pts).create_simplex_tree(max_alpha_square=a2)
-dt = time.perf_counter() - t
-print(f"{dt:.3f} {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.1f} {st.num_simplices()}")
+dt, dc = time.perf_counter() - t, time.process_time() - c
+print(f"{dt:.3f} {dc:.3f} {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.1f} {st.num_simplices()}")
 "#;
 
 fn python(code: &str, args: &[String], threads: usize) -> Result<String> {
@@ -130,12 +152,17 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         "# sph-surface bench: alpha = {} dx, cell = {} dx, {} threads for the parallel runs",
         args.alpha, args.cell, args.threads
     );
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!("# load average before the run: {}", load.trim());
     println!(
-        "{:<34}{:>10}{:>12}{:>12}  notes",
-        "phase", "N", "time [s]", "peak [MiB]"
+        "{:<36}{:>10}{:>10}{:>10}{:>12}  notes",
+        "phase", "N", "wall [s]", "cpu [s]", "peak [MiB]"
     );
-    let row = |name: &str, n: usize, t: f64, m: f64, note: String| {
-        println!("{name:<34}{n:>10}{t:>12.3}{m:>12.1}  {note}");
+    let row = |name: &str, n: usize, m: [f64; 3], note: String| {
+        println!(
+            "{name:<36}{n:>10}{:>10.3}{:>10.3}{:>12.1}  {note}",
+            m[0], m[1], m[2]
+        );
     };
     for &size in &args.sizes {
         let pts = spray(size as usize);
@@ -145,32 +172,31 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             dx: 1.0,
             blocks: 1,
         };
-        let (mesh, t, m) = timed(|| alpha_shape_3d(&pts, &single));
+        let (mesh, m) = timed(|| alpha_shape_3d(&pts, &single));
         let mesh = mesh?;
         let r = check_mesh(&mesh);
         row(
             "alpha-shape, 1 block, 1 thread",
             n,
-            t,
             m,
             format!(
-                "{} triangles, {} components, closed {}",
+                "{} triangles, {} components, closed {}, non-manifold edges {}",
                 r.triangles,
                 r.components,
-                r.closed()
+                r.closed(),
+                r.nonmanifold_edges
             ),
         );
         let multi = AlphaParams {
             blocks: 0,
             ..single
         };
-        let (pm, t, m) = timed(|| pool.install(|| alpha_shape_3d(&pts, &multi)));
+        let (pm, m) = timed(|| pool.install(|| alpha_shape_3d(&pts, &multi)));
         let same = pm?.canonical_facets() == mesh.canonical_facets();
         let blocks = pool.install(|| sph_surface::blocks::block_count(n, 0));
         row(
             &format!("alpha-shape, {blocks} blocks, {} threads", args.threads),
             n,
-            t,
             m,
             format!("equals single block: {same}"),
         );
@@ -178,13 +204,12 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             cell: args.cell,
             ..IsoParams::default()
         };
-        let (iso, t, m) = timed(|| pool.install(|| iso_surface(&pts, None, &iso_p)));
+        let (iso, m) = timed(|| pool.install(|| iso_surface(&pts, None, &iso_p)));
         let iso = iso?;
         let ri = check_mesh(&iso);
         row(
             &format!("iso-surface, {} threads", args.threads),
             n,
-            t,
             m,
             format!(
                 "{} triangles, closed {}, volume/N dx³ {:.4}",
@@ -194,13 +219,12 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             ),
         );
         let mut sm = mesh.clone();
-        let (res, t, m) = timed(|| taubin(&mut sm, &SmoothParams::default()));
+        let (res, m) = timed(|| taubin(&mut sm, &SmoothParams::default()));
         res?;
         let rs = check_mesh(&sm);
         row(
             "Taubin 10 iterations (alpha mesh)",
             n,
-            t,
             m,
             format!(
                 "volume change {:+.3} %",
@@ -223,15 +247,14 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         match python(SPLASH, &[path.clone(), args.cell.to_string()], args.threads) {
             Ok(s) => {
                 let v: Vec<&str> = s.split_whitespace().collect();
-                let (t, m): (f64, f64) = (v[0].parse()?, v[2].parse()?);
+                let m = [v[0].parse()?, v[1].parse()?, v[3].parse()?];
                 row(
                     &format!("pysplashsurf iso, {} threads", args.threads),
                     n,
-                    t,
                     m,
                     format!(
                         "{} triangles; peak is above the interpreter's {} MiB total",
-                        v[3], v[1]
+                        v[4], v[2]
                     ),
                 );
             }
@@ -244,9 +267,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                     row(
                         "GUDHI AlphaComplex (CGAL)",
                         n,
-                        v[0].parse()?,
-                        v[1].parse()?,
-                        format!("{} simplices, peak is the whole interpreter", v[2]),
+                        [v[0].parse()?, v[1].parse()?, v[2].parse()?],
+                        format!("{} simplices, peak is the whole interpreter", v[3]),
                     );
                 }
                 Err(e) => println!("gudhi: not measured ({e})"),

@@ -11,11 +11,13 @@ use std::collections::HashMap;
 pub struct MeshReport {
     pub vertices: usize,
     pub triangles: usize,
-    /// Edges used by exactly one triangle.
+    /// Edges used by an odd number of triangles (holes in the surface).
     pub boundary_edges: usize,
-    /// Edges used by more than two triangles.
+    /// Edges used by more than two triangles (e.g. two kept tetrahedra of an α-shape
+    /// touching along an edge only).
     pub nonmanifold_edges: usize,
-    /// Manifold edges whose two triangles traverse it in the same direction.
+    /// Edges traversed more often in one direction than in the other (for a manifold edge:
+    /// its two triangles run it the same way).
     pub misoriented_edges: usize,
     /// Triangles with a repeated vertex or zero area.
     pub degenerate_triangles: usize,
@@ -31,9 +33,10 @@ pub struct MeshReport {
 }
 
 impl MeshReport {
-    /// Every edge in exactly two triangles.
+    /// No edge in an odd number of triangles: the surface bounds a volume (it may still touch
+    /// itself along non-manifold edges; see [`MeshReport::edge_manifold`]).
     pub fn closed(&self) -> bool {
-        self.boundary_edges == 0 && self.nonmanifold_edges == 0
+        self.boundary_edges == 0
     }
     /// No edge in more than two triangles.
     pub fn edge_manifold(&self) -> bool {
@@ -43,9 +46,10 @@ impl MeshReport {
     pub fn oriented(&self) -> bool {
         self.misoriented_edges == 0
     }
-    /// Closed, manifold, oriented and free of degenerate or duplicate triangles.
+    /// Closed, edge-manifold, oriented and free of degenerate or duplicate triangles.
     pub fn is_valid_closed(&self) -> bool {
         self.closed()
+            && self.edge_manifold()
             && self.oriented()
             && self.degenerate_triangles == 0
             && self.duplicate_triangles == 0
@@ -111,11 +115,13 @@ pub fn check_mesh(mesh: &Mesh) -> MeshReport {
     }
     let (mut boundary, mut nonmanifold, mut misoriented) = (0, 0, 0);
     for &(f, b, _) in edges.values() {
-        match f + b {
-            1 => boundary += 1,
-            2 if f != 1 => misoriented += 1,
-            2 => {}
-            _ => nonmanifold += 1,
+        if (f + b) % 2 == 1 {
+            boundary += 1;
+        } else if f != b {
+            misoriented += 1;
+        }
+        if f + b > 2 {
+            nonmanifold += 1;
         }
     }
     let components = (0..mesh.triangles.len() as u32)

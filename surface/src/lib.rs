@@ -4,9 +4,22 @@
 //! iso-surfaces, smoothing, mesh checks and PLY export. It reads particles through
 //! `sph-h5part` and does not own the solver or droplet statistics.
 //!
-//! Entry points:
-//! - [`alpha_shape_3d`]: regularized 3D α-shape of a point cloud (single or block-parallel).
-//! - [`Delaunay3`]: the exact 3D Delaunay tetrahedralization underneath.
+//! Entry points (one per job):
+//! - [`load_liquid`]: the x, y, z (and id, velocity when present) of one phase of an H5Part
+//!   step, streaming the phase column and reading only the selected particles.
+//! - [`alpha_shape_3d`]: regularized 3D α-shape → [`Mesh`] over the boundary particles,
+//!   single triangulation or block-parallel (equal facet for facet, see [`blocks`]).
+//! - [`alpha2::alpha_shape_2d`]: 2D α-shape (spade) → closed boundary polylines.
+//! - [`iso_surface`]: marching-cubes iso-surface of the colour field on a sparse grid.
+//! - [`smooth::taubin`]: Taubin λ|μ smoothing of either mesh.
+//! - [`check_mesh`] and [`check::distance_stats`]: topology, area, volume, components, genus,
+//!   distance to an analytic sphere/cylinder/plane.
+//! - [`write_ply`], [`ply::write_polylines_ply`], [`ply::read_ply`]: PLY files.
+//! - [`Delaunay3`]: the exact 3D Delaunay tetrahedralization underneath (BRIO/Hilbert order,
+//!   robust predicates, symbolic perturbation), with [`delaunay3::check::verify`] as its
+//!   brute-force twin.
+//!
+//! Numeric type and dimension seam: [`real`].
 
 pub mod alpha2;
 pub mod alpha3;
@@ -24,7 +37,11 @@ pub mod real;
 pub mod smooth;
 
 pub use alpha3::{alpha_shape_3d, AlphaParams};
+pub use check::check_mesh;
 pub use delaunay3::Delaunay3;
 pub use error::{Error, Result};
+pub use iso::{iso_surface, IsoParams};
+pub use load::load_liquid;
 pub use mesh::Mesh;
+pub use ply::write_ply;
 pub use real::{Point2, Point3, Real};

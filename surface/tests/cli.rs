@@ -15,6 +15,10 @@ fn bin() -> Command {
 /// A file with two steps: a liquid ball (phase 1) inside gas (phase 0) and a wall particle
 /// (phase 2), the ball moving by one spacing per step; optional NaN in step 1.
 fn write_case(path: &Path, dx: f64, dimension: u64, nan: bool) {
+    // Files written by concurrent test threads of one process were sometimes unreadable by
+    // the subprocess ("not an HDF5 file"); write one at a time.
+    static WRITING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _guard = WRITING.lock().unwrap_or_else(|e| e.into_inner());
     let mut w = Writer::create(path, WriterOptions::default()).unwrap();
     w.set_attr("dx", dx).unwrap();
     w.set_attr("dimension", dimension).unwrap();
