@@ -179,6 +179,15 @@ fn two_dimensional_file_gives_polylines() {
     assert!(stdout.contains("1 loops"), "{stdout}");
     let text = std::fs::read(&out).unwrap();
     assert!(String::from_utf8_lossy(&text[..200]).contains("element edge"));
+    // trimesh reads PLY edges as a 3D path (meshio's PLY reader has no edge support).
+    let py = common::run_python(
+        "import sys, trimesh\nm = trimesh.load(sys.argv[1], process=False)\nprint(type(m).__name__, len(m.vertices))",
+        &[out.to_str().unwrap()],
+    );
+    let v: Vec<&str> = py.split_whitespace().collect();
+    assert_eq!(v[0], "Path3D", "{py}");
+    // The 2D disc of radius 6 has a boundary loop of a few dozen particles.
+    assert!(v[1].parse::<usize>().unwrap() >= 20, "{py}");
 }
 
 #[test]
