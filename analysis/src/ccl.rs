@@ -327,7 +327,8 @@ pub(crate) fn components_kdtree<const K: usize>(
             while g0 < range.end {
                 let g1 = (g0 + GROUP_LEN).min(range.end);
                 let group = &sorted[g0 as usize..g1 as usize];
-                let (centre, radius) = bounding_sphere(group);
+                let (lo, hi) = bounding_box(group);
+                let (centre, radius) = bounding_sphere(&lo, &hi, group);
                 let reach = radius + link;
                 images.fill(&centre, periodic, reach);
                 candidates.clear();
@@ -343,6 +344,10 @@ pub(crate) fn components_kdtree<const K: usize>(
                 }
                 for &j in &candidates {
                     let pj = &sorted[j as usize];
+                    // Most candidates of the sphere are farther than the link from the group's box.
+                    if box_distance2(&lo, &hi, pj, &lengths) >= r2 {
+                        continue;
+                    }
                     for k in g0..g1.min(j) {
                         if distance2(&sorted[k as usize], pj, &lengths) >= r2 {
                             continue;
@@ -395,8 +400,8 @@ fn components_brute<const K: usize>(
     forest.into_components()
 }
 
-/// Centre of the bounding box of `points` and the largest distance from it to a point.
-fn bounding_sphere<const K: usize>(points: &[[Real; K]]) -> ([Real; K], Real) {
+/// Bounding box of `points` (not empty).
+fn bounding_box<const K: usize>(points: &[[Real; K]]) -> ([Real; K], [Real; K]) {
     let mut lo = points[0];
     let mut hi = points[0];
     for p in &points[1..] {
@@ -405,6 +410,15 @@ fn bounding_sphere<const K: usize>(points: &[[Real; K]]) -> ([Real; K], Real) {
             hi[a] = hi[a].max(p[a]);
         }
     }
+    (lo, hi)
+}
+
+/// Centre of the box `lo..hi` around `points` and the largest distance from it to a point.
+fn bounding_sphere<const K: usize>(
+    lo: &[Real; K],
+    hi: &[Real; K],
+    points: &[[Real; K]],
+) -> ([Real; K], Real) {
     let centre: [Real; K] = std::array::from_fn(|a| 0.5 * (lo[a] + hi[a]));
     let no_period = [0.0; K];
     let r2 = points
@@ -413,6 +427,25 @@ fn bounding_sphere<const K: usize>(points: &[[Real; K]]) -> ([Real; K], Real) {
         .fold(0.0, Real::max);
     // Round-off margin: the exact test decides, the sphere only must not be too small.
     (centre, r2.sqrt() * (1.0 + 1e-9))
+}
+
+/// Squared minimum-image distance from `p` to the box `lo..hi`, a lower bound (up to
+/// round-off, hence the margin) of its distance to any point in the box.
+#[inline]
+fn box_distance2<const K: usize>(
+    lo: &[Real; K],
+    hi: &[Real; K],
+    p: &[Real; K],
+    lengths: &[Real; K],
+) -> Real {
+    let mut s = 0.0;
+    for a in 0..K {
+        let c = 0.5 * (lo[a] + hi[a]);
+        let half = 0.5 * (hi[a] - lo[a]);
+        let d = (Periodic::diff(lengths[a], c, p[a]).abs() - half).max(0.0);
+        s += d * d;
+    }
+    s * (1.0 - 1e-9)
 }
 
 /// The query point and its periodic images that can reach across a face (up to 3^K).
