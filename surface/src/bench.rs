@@ -76,13 +76,11 @@ fn cpu_seconds() -> f64 {
     let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
     // Fields after the parenthesized command name; utime and stime are fields 14 and 15.
     let rest = s.rsplit_once(')').map_or("", |r| r.1);
-    let f: Vec<f64> = rest
-        .split_whitespace()
-        .filter_map(|x| x.parse().ok())
-        .collect();
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok());
     // Clock ticks: USER_HZ is 100 on Linux.
-    f.get(11)
-        .zip(f.get(12))
+    tick(11)
+        .zip(tick(12))
         .map_or(f64::NAN, |(u, s)| (u + s) / 100.0)
 }
 

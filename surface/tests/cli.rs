@@ -9,16 +9,17 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_sph-surface"))
+    let mut c = Command::new(env!("CARGO_BIN_EXE_sph-surface"));
+    // The HDF5 library opens files without close-on-exec: a child spawned by one test thread
+    // while another has a file open inherits that file's lock and makes the other test's
+    // later open fail. Children here never share a file with a writer, so they skip locking.
+    c.env("HDF5_USE_FILE_LOCKING", "FALSE");
+    c
 }
 
 /// A file with two steps: a liquid ball (phase 1) inside gas (phase 0) and a wall particle
 /// (phase 2), the ball moving by one spacing per step; optional NaN in step 1.
 fn write_case(path: &Path, dx: f64, dimension: u64, nan: bool) {
-    // Files written by concurrent test threads of one process were sometimes unreadable by
-    // the subprocess ("not an HDF5 file"); write one at a time.
-    static WRITING: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    let _guard = WRITING.lock().unwrap_or_else(|e| e.into_inner());
     let mut w = Writer::create(path, WriterOptions::default()).unwrap();
     w.set_attr("dx", dx).unwrap();
     w.set_attr("dimension", dimension).unwrap();

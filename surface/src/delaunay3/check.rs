@@ -72,7 +72,7 @@ pub fn verify(d: &Delaunay3) -> Report {
             if insphere(c[0], c[1], c[2], c[3], pq) > 0.0 {
                 r.not_empty += 1;
             }
-            if in_sphere_sos(c, ranks, pq, d.orig[q as usize]) {
+            if in_sphere_sos(c, || ranks, pq, d.orig[q as usize]) {
                 r.not_empty_perturbed += 1;
             }
         }

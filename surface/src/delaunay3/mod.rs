@@ -273,7 +273,7 @@ impl Delaunay3 {
                         true
                     } else if in_sphere_sos(
                         self.corners(u),
-                        self.tets[u as usize].v.map(|v| self.orig[v as usize]),
+                        || self.tets[u as usize].v.map(|v| self.orig[v as usize]),
                         p,
                         self.orig[ip as usize],
                     ) {

@@ -39,15 +39,16 @@ pub fn insphere(a: Point3, b: Point3, c3: Point3, d: Point3, e: Point3) -> f64 {
     robust::insphere(c(b), c(a), c(c3), c(d), c(e))
 }
 
-/// Perturbed in-sphere test: `true` when point `q` (index `iq`) is inside the sphere of the
-/// positively oriented tetrahedron with vertex indices `t` (points `p`). Never undecided.
+/// Perturbed in-sphere test: `true` when point `q` (perturbation rank `iq`) is inside the
+/// sphere of the positively oriented tetrahedron with corners `p`, whose ranks `rank()` gives
+/// (asked only on exact ties). Never undecided.
 #[inline]
-pub fn in_sphere_sos(p: [Point3; 4], t: [u32; 4], q: Point3, iq: u32) -> bool {
+pub fn in_sphere_sos(p: [Point3; 4], rank: impl FnOnce() -> [u32; 4], q: Point3, iq: u32) -> bool {
     let s = insphere(p[0], p[1], p[2], p[3], q);
     if s != 0.0 {
         return s > 0.0;
     }
-    in_sphere_tie(p, t, q, iq)
+    in_sphere_tie(p, rank(), q, iq)
 }
 
 #[cold]
