@@ -268,13 +268,20 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 m / 1024.0
             );
         }
-        let cases: [(&str, &[(&str, &str)]); 3] = [
+        let cases: [(&str, &[(&str, &str)]); 4] = [
             (
                 "memory",
                 &[
                     ("ccl_s", "sph-analysis CCL (in memory)"),
                     ("total_s", "sph-analysis CCL + records (in memory)"),
                 ],
+            ),
+            (
+                "memory-1-thread",
+                &[(
+                    "total_s",
+                    "sph-analysis CCL + records (in memory, 1 thread)",
+                )],
             ),
             (
                 "file",
@@ -286,9 +293,21 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             ),
         ];
         for (case, rows) in cases {
-            let input = if case == "memory" { &raw } else { &h5 };
-            let out = Command::new(&exe)
-                .args(["bench-case", case])
+            let input = if case.starts_with("memory") {
+                &raw
+            } else {
+                &h5
+            };
+            let (mode, threads) = match case.strip_suffix("-1-thread") {
+                Some(m) => (m, Some("1")),
+                None => (case, None),
+            };
+            let mut cmd = Command::new(&exe);
+            if let Some(t) = threads {
+                cmd.env("RAYON_NUM_THREADS", t);
+            }
+            let out = cmd
+                .args(["bench-case", mode])
                 .arg(input)
                 .args(["--slabs", &args.slabs.to_string()])
                 .output()?;

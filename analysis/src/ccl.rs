@@ -6,7 +6,8 @@
 //! The fast path ([`label_clusters`]):
 //! 1. wrap coordinates into the periodic box and sort the particles along a Morton curve, so
 //!    that contiguous index ranges are compact regions of space;
-//! 2. build one `kiddo` immutable kd-tree over the sorted points;
+//! 2. build one `kiddo` immutable kd-tree over the sorted points (f32 coordinates relative to
+//!    the bounding box: it only proposes candidates, with a margin for their rounding);
 //! 3. split the index range into blocks (a few per rayon thread); each thread walks its block
 //!    in groups of eight consecutive particles, runs one kd-tree radius query per group (its
 //!    bounding sphere grown by the link length) and tests the candidates against each member;
@@ -298,13 +299,27 @@ pub(crate) fn components_kdtree<const K: usize>(
         return (Vec::new(), 0);
     }
     let periodic = &params.periodic;
-    let order = morton_order::<K>(positions, periodic);
+    let (order, lo, hi) = morton_order::<K>(positions, periodic);
     let sorted: Vec<[Real; K]> = order
         .par_iter()
         .map(|&i| positions.point::<K>(periodic, i as usize))
         .collect();
-    let tree: ImmutableKdTree<Real, K> =
-        ImmutableKdTree::new_from_slice(&sorted).expect("u32 items cover < 2^32 - 1 particles");
+    // The tree only proposes candidates, so it holds f32 coordinates relative to the bounding
+    // box (half the memory, faster leaves); `margin` covers their rounding, and the exact test
+    // runs on the f64 coordinates.
+    let origin = lo;
+    let magnitude = (0..K)
+        .map(|a| (hi[a] - lo[a]) + periodic.axes[a].map_or(0.0, |(l, h)| h - l))
+        .fold(0.0, Real::max);
+    let margin = 8.0 * f32::EPSILON as Real * magnitude;
+    let tree = {
+        let local: Vec<[f32; K]> = sorted
+            .par_iter()
+            .map(|p| std::array::from_fn(|a| (p[a] - origin[a]) as f32))
+            .collect();
+        ImmutableKdTree::<f32, K>::new_from_slice(&local)
+            .expect("u32 items cover < 2^32 - 1 particles")
+    };
 
     let lengths = periodic.lengths::<K>();
     let link = params.link_length;
@@ -332,9 +347,12 @@ pub(crate) fn components_kdtree<const K: usize>(
                 let reach = radius + link;
                 images.fill(&centre, periodic, reach);
                 candidates.clear();
+                let radius = reach + margin;
+                let radius2 = (radius * radius * (1.0 + 1e-6)) as f32;
                 for q in images.as_slice() {
-                    tree.query(q)
-                        .within::<SquaredEuclidean<Real>>(reach * reach * (1.0 + CANDIDATE_SLACK))
+                    let q: [f32; K] = std::array::from_fn(|a| (q[a] - origin[a]) as f32);
+                    tree.query(&q)
+                        .within::<SquaredEuclidean<f32>>(radius2)
                         .unsorted()
                         .visit(|hit| {
                             if hit.item > g0 {
@@ -502,7 +520,10 @@ impl<const K: usize> Images<K> {
 }
 
 /// Particle indices sorted along a Morton (Z-order) curve over the bounding box.
-fn morton_order<const K: usize>(positions: &Positions<'_>, periodic: &Periodic) -> Vec<u32> {
+fn morton_order<const K: usize>(
+    positions: &Positions<'_>,
+    periodic: &Periodic,
+) -> (Vec<u32>, [Real; K], [Real; K]) {
     let n = positions.len();
     let (lo, hi) = (0..n)
         .into_par_iter()
@@ -550,7 +571,7 @@ fn morton_order<const K: usize>(positions: &Positions<'_>, periodic: &Periodic) 
         })
         .collect();
     keyed.par_sort_unstable();
-    keyed.into_iter().map(|(_, i)| i).collect()
+    (keyed.into_iter().map(|(_, i)| i).collect(), lo, hi)
 }
 
 /// Spreads the low 21 bits of `v` to every third bit.

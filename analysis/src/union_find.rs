@@ -117,6 +117,11 @@ fn find(parent: &mut [u32], offset: u32, x: u32) -> u32 {
 
 #[inline]
 fn union(parent: &mut [u32], rank: &mut [u8], offset: u32, a: u32, b: u32) -> bool {
+    // Most links in a droplet join particles already in one set, usually pointing at the same
+    // root after compression: answer those without walking.
+    if parent[(a - offset) as usize] == parent[(b - offset) as usize] {
+        return false;
+    }
     let ra = find(parent, offset, a);
     let rb = find(parent, offset, b);
     if ra == rb {

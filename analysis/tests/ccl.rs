@@ -138,6 +138,16 @@ fn chains_link_just_below_and_break_just_above_the_link_length() {
             // Singletons: ties broken by smallest id (= index here).
             assert_eq!(pa.min_particle_id, (0..50).collect::<Vec<u64>>());
         }
+        // Far from the origin and beside a distant particle (large f32 rounding in the
+        // kd-tree's coordinates), the exact test still decides.
+        for (factor, expected) in [(1.0 - eps, 2usize), (1.0 + eps, 51)] {
+            let mut c = chain(50, link * factor, 0, 1.0e4);
+            c.push([1.0e4 + 3.0e3, 0.4, 0.5]);
+            let got = label_clusters(&c.positions(Dim::Three), None, &params(link)).unwrap();
+            assert_eq!(got.count(), expected, "far chain eps {eps}");
+            let slow = label_clusters_brute_force(&c.positions(Dim::Three), None, &params(link));
+            assert_eq!(got, slow.unwrap());
+        }
     }
 }
 
