@@ -134,6 +134,7 @@ pub fn simulation_from_case<const D: usize, K: Kernel<D>>(
         background_pressure: case.physics.background_pressure,
         min_pressure: case.physics.min_pressure,
         wall_volume: 1.0 / crate::case::lattice_sigma::<D>(case),
+        gradient_scale: 1.0 / crate::kernel::lattice_gradient_moment::<D, K>(&kernel, case.dx),
     };
     let factors = TimeStepFactors {
         cfl: case.time.cfl,

@@ -162,6 +162,30 @@ pub fn lattice_number_density<const D: usize, K: Kernel<D>>(kernel: &K, dx: Real
     sum
 }
 
+/// M = −(1/D) Σ_j V F(r_j) r_j² over the lattice (V = 1/σ_lattice, F = W'/r): the factor by
+/// which the discrete gradient and Laplacian operators on a lattice of spacing `dx` differ from
+/// the exact ones (1 in the continuum; 0.964 for Wendland at h = 1.3 dx in 2D, 0.970 in 3D).
+/// Dividing the kernel gradient by M makes pressure gradients and viscous stresses exact for
+/// linear and quadratic fields on the lattice; without it a Poiseuille profile is 3.8 % fast and
+/// hydrostatic pressure 3.8 % high at any resolution, since h/dx is fixed.
+pub fn lattice_gradient_moment<const D: usize, K: Kernel<D>>(kernel: &K, dx: Real) -> Real {
+    let volume = 1.0 / lattice_number_density::<D, K>(kernel, dx);
+    let n = (kernel.cutoff() / dx).ceil() as i64;
+    let side = (2 * n + 1) as usize;
+    let mut sum = 0.0;
+    for k in 0..side.pow(D as u32) {
+        let mut r2 = 0.0;
+        let mut rest = k;
+        for _ in 0..D {
+            let o = (rest % side) as i64 - n;
+            rest /= side;
+            r2 += (o as Real * dx).powi(2);
+        }
+        sum += volume * kernel.grad_factor(r2.sqrt()) * r2;
+    }
+    -sum / D as Real
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -210,6 +234,17 @@ mod tests {
         check_kernel::<3, Wendland>();
         check_kernel::<2, Quintic>();
         check_kernel::<3, Quintic>();
+    }
+
+    #[test]
+    fn lattice_gradient_moment_is_close_to_one() {
+        let dx = 0.1;
+        let m2 =
+            lattice_gradient_moment::<2, Wendland>(&<Wendland as Kernel<2>>::new(1.3 * dx), dx);
+        assert!((m2 - 0.9638).abs() < 1e-3, "{m2}");
+        let m3 =
+            lattice_gradient_moment::<3, Wendland>(&<Wendland as Kernel<3>>::new(1.3 * dx), dx);
+        assert!((m3 - 0.9697).abs() < 1e-3, "{m3}");
     }
 
     #[test]

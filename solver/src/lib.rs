@@ -8,7 +8,13 @@
 //! [`kernel`] (kernels as type parameters), [`particles`] (SoA state, phase table), [`grid`],
 //! [`cells`] (cell list, compaction in cell order), [`halo`] (ghosts), [`pairs`] (pair lists and
 //! their brute-force twin), [`physics`] (the passes), [`sim`] (the time loop, blow-up guard).
-//! Entry points: [`sim::Simulation`] for one rank's time loop on in-memory data.
+//! [`case`] (case files, geometry, lattice fill), [`io`] (H5Part output and restart through
+//! `sph-h5part`), [`driver`] (dimension × kernel dispatch, the run loop), [`bench`] and
+//! [`validation`].
+//!
+//! Entry points: [`driver::run`] and [`driver::init`] (what `sph-solve run|init` call),
+//! [`driver::simulation_from_case`] for a typed [`sim::Simulation`] on in-memory data (tests,
+//! validation), [`bench::run_benchmarks`] and [`validation::run_all`].
 
 pub mod bench;
 pub mod case;

@@ -67,21 +67,32 @@ impl<const D: usize> Default for Stencils<D> {
     }
 }
 
+/// Hit test and classification of candidate pairs. Positions and roles are read from copies
+/// in cell order, so both candidate streams are contiguous slices whatever the memory order of
+/// the particles (with `sorted = false` this gather is where the unsorted order costs).
 struct Builder<'a, const D: usize> {
     pos: &'a [Vector<D>],
     flags: &'a [u8],
+    /// Particle index of every cell-order slot (identity for the brute-force twin).
+    order: &'a [u32],
     rc2: Real,
     out: &'a mut PairList,
 }
 
 impl<const D: usize> Builder<'_, D> {
+    /// Candidate pair of cell-order slots `a`, `b` (stored once).
     #[inline(always)]
-    fn half(&mut self, i: u32, j: u32) {
-        let (iu, ju) = (i as usize, j as usize);
-        if norm2(&sub(&self.pos[iu], &self.pos[ju])) >= self.rc2 {
-            return;
+    fn half(&mut self, a: usize, b: usize) {
+        if norm2(&sub(&self.pos[a], &self.pos[b])) < self.rc2 {
+            self.classify(a, b);
         }
-        let (fi, fj) = (self.flags[iu], self.flags[ju]);
+    }
+
+    /// Store a pair within the cut-off in the lists it belongs to.
+    #[inline(always)]
+    fn classify(&mut self, a: usize, b: usize) {
+        let (fi, fj) = (self.flags[a], self.flags[b]);
+        let (i, j) = (self.order[a], self.order[b]);
         if (fi | fj) & OWNED_FLUID != 0 {
             self.out.fluid.push([i, j]);
         }
@@ -92,24 +103,93 @@ impl<const D: usize> Builder<'_, D> {
         }
     }
 
+    /// Candidate ordered pair (stored for `a` only).
     #[inline(always)]
-    fn full(&mut self, i: u32, j: u32) {
-        let (iu, ju) = (i as usize, j as usize);
-        if norm2(&sub(&self.pos[iu], &self.pos[ju])) >= self.rc2 {
-            return;
+    fn full(&mut self, a: usize, b: usize) {
+        if norm2(&sub(&self.pos[a], &self.pos[b])) < self.rc2 {
+            self.classify_full(a, b);
         }
-        let (fi, fj) = (self.flags[iu], self.flags[ju]);
+    }
+
+    #[inline(always)]
+    fn classify_full(&mut self, a: usize, b: usize) {
+        let (fi, fj) = (self.flags[a], self.flags[b]);
+        let (i, j) = (self.order[a], self.order[b]);
         if fi & OWNED_FLUID != 0 {
             self.out.fluid.push([i, j]);
         } else if fi & OWNED_WALL != 0 && fj & FLUID != 0 {
             self.out.wall.push([i, j]);
         }
     }
+
+    /// All candidates between slot ranges `ra` and `rb` (disjoint cells), stored once. The
+    /// distance test is branch-free: every candidate's slot is written to `hits` and the fill
+    /// pointer advances only on a hit, so the ~85 % misses cost no mispredicted branches.
+    #[inline(always)]
+    fn half_block(
+        &mut self,
+        ra: std::ops::Range<usize>,
+        rb: std::ops::Range<usize>,
+        hits: &mut Vec<u32>,
+    ) {
+        hits.clear();
+        hits.resize(rb.len() + 1, 0);
+        let block = &self.pos[rb.clone()];
+        for a in ra {
+            let xa = self.pos[a];
+            let mut n = 0;
+            for (k, xb) in block.iter().enumerate() {
+                let mut r2 = 0.0;
+                for d in 0..D {
+                    let t = xa[d] - xb[d];
+                    r2 += t * t;
+                }
+                hits[n] = k as u32;
+                n += (r2 < self.rc2) as usize;
+            }
+            for h in 0..n {
+                self.classify(a, rb.start + hits[h] as usize);
+            }
+        }
+    }
+
+    /// Ordered candidates of slot `a` against the range `rb` (which may contain `a`).
+    #[inline(always)]
+    fn full_block(&mut self, a: usize, rb: std::ops::Range<usize>, hits: &mut Vec<u32>) {
+        hits.clear();
+        hits.resize(rb.len() + 1, 0);
+        let xa = self.pos[a];
+        let mut n = 0;
+        for (k, xb) in self.pos[rb.clone()].iter().enumerate() {
+            let mut r2 = 0.0;
+            for d in 0..D {
+                let t = xa[d] - xb[d];
+                r2 += t * t;
+            }
+            hits[n] = k as u32;
+            n += (r2 < self.rc2) as usize;
+        }
+        for h in 0..n {
+            let b = rb.start + hits[h] as usize;
+            if b != a {
+                self.classify_full(a, b);
+            }
+        }
+    }
+}
+
+/// Scratch of the pair build: positions and roles in cell order.
+#[derive(Clone, Debug, Default)]
+pub struct PairScratch<const D: usize> {
+    pos: Vec<Vector<D>>,
+    flags: Vec<u8>,
+    hits: Vec<u32>,
 }
 
 /// Build the pair lists for the current positions and cell list.
 pub fn build_pairs<const D: usize>(
     out: &mut PairList,
+    scratch: &mut PairScratch<D>,
     pos: &[Vector<D>],
     flags: &[u8],
     cells: &CellList,
@@ -122,26 +202,35 @@ pub fn build_pairs<const D: usize>(
     out.fluid.clear();
     out.wall.clear();
     out.symmetric = symmetric;
+    scratch.pos.clear();
+    scratch
+        .pos
+        .extend(cells.order.iter().map(|&i| pos[i as usize]));
+    scratch.flags.clear();
+    scratch
+        .flags
+        .extend(cells.order.iter().map(|&i| flags[i as usize]));
+    let range = |c: usize| cells.cell_start[c] as usize..cells.cell_start[c + 1] as usize;
     let mut b = Builder {
-        pos,
-        flags,
+        pos: &scratch.pos,
+        flags: &scratch.flags,
+        order: &cells.order,
         rc2: cutoff * cutoff,
         out,
     };
+    let active = |f: u8| f & (OWNED_FLUID | OWNED_WALL) != 0;
     match (order, symmetric) {
         (PairOrder::CubeCentred, true) => {
             for a in 0..grid.cell_count() {
-                let ca = grid.coords(a);
-                let a_interior = grid.is_interior(&ca);
-                let pa = cells.cell(a);
-                if pa.is_empty() {
+                let ra = range(a);
+                if ra.is_empty() {
                     continue;
                 }
+                let ca = grid.coords(a);
+                let a_interior = grid.is_interior(&ca);
                 if a_interior {
-                    for (k, &i) in pa.iter().enumerate() {
-                        for &j in &pa[k + 1..] {
-                            b.half(i, j);
-                        }
+                    for k in ra.clone() {
+                        b.half_block(k..k + 1, k + 1..ra.end, &mut scratch.hits);
                     }
                 }
                 for o in &stencils.half {
@@ -151,12 +240,7 @@ pub fn build_pairs<const D: usize>(
                     if !a_interior && !grid.is_interior(&cb) {
                         continue;
                     }
-                    let pb = cells.cell(grid.linear(&cb));
-                    for &i in pa {
-                        for &j in pb {
-                            b.half(i, j);
-                        }
-                    }
+                    b.half_block(ra.clone(), range(grid.linear(&cb)), &mut scratch.hits);
                 }
             }
         }
@@ -166,23 +250,15 @@ pub fn build_pairs<const D: usize>(
                 if !grid.is_interior(&ca) {
                     continue;
                 }
-                let pa = cells.cell(a);
-                if pa.is_empty() {
-                    continue;
-                }
+                let ra = range(a);
                 for o in &stencils.full {
                     let Some(cb) = grid.offset(&ca, o) else {
                         continue;
                     };
-                    let pb = cells.cell(grid.linear(&cb));
-                    for &i in pa {
-                        if flags[i as usize] & (OWNED_FLUID | OWNED_WALL) == 0 {
-                            continue;
-                        }
-                        for &j in pb {
-                            if i != j {
-                                b.full(i, j);
-                            }
+                    let rb = range(grid.linear(&cb));
+                    for ka in ra.clone() {
+                        if active(b.flags[ka]) {
+                            b.full_block(ka, rb.clone(), &mut scratch.hits);
                         }
                     }
                 }
@@ -191,13 +267,11 @@ pub fn build_pairs<const D: usize>(
         (PairOrder::ParticleCentred, true) => {
             for i in 0..pos.len() {
                 let a = cells.cell_of[i] as usize;
+                let ka = cells.rank[i] as usize;
                 let ca = grid.coords(a);
                 let a_interior = grid.is_interior(&ca);
                 if a_interior {
-                    let pa = cells.cell(a);
-                    for &j in &pa[(cells.rank[i] - cells.cell_start[a]) as usize + 1..] {
-                        b.half(i as u32, j);
-                    }
+                    b.half_block(ka..ka + 1, ka + 1..range(a).end, &mut scratch.hits);
                 }
                 for o in &stencils.half {
                     let Some(cb) = grid.offset(&ca, o) else {
@@ -206,15 +280,14 @@ pub fn build_pairs<const D: usize>(
                     if !a_interior && !grid.is_interior(&cb) {
                         continue;
                     }
-                    for &j in cells.cell(grid.linear(&cb)) {
-                        b.half(i as u32, j);
-                    }
+                    b.half_block(ka..ka + 1, range(grid.linear(&cb)), &mut scratch.hits);
                 }
             }
         }
         (PairOrder::ParticleCentred, false) => {
             for i in 0..pos.len() {
-                if flags[i] & (OWNED_FLUID | OWNED_WALL) == 0 {
+                let ka = cells.rank[i] as usize;
+                if !active(b.flags[ka]) {
                     continue;
                 }
                 let ca = grid.coords(cells.cell_of[i] as usize);
@@ -222,11 +295,7 @@ pub fn build_pairs<const D: usize>(
                     let Some(cb) = grid.offset(&ca, o) else {
                         continue;
                     };
-                    for &j in cells.cell(grid.linear(&cb)) {
-                        if j as usize != i {
-                            b.full(i as u32, j);
-                        }
-                    }
+                    b.full_block(ka, range(grid.linear(&cb)), &mut scratch.hits);
                 }
             }
         }
@@ -241,18 +310,20 @@ pub fn brute_force_pairs<const D: usize>(
     symmetric: bool,
 ) -> PairList {
     let mut out = PairList::default();
+    let identity: Vec<u32> = (0..pos.len() as u32).collect();
     let mut b = Builder {
         pos,
         flags,
+        order: &identity,
         rc2: cutoff * cutoff,
         out: &mut out,
     };
-    let n = pos.len() as u32;
+    let n = pos.len();
     for i in 0..n {
         for j in 0..n {
             if symmetric && j > i {
                 b.half(i, j);
-            } else if !symmetric && i != j && flags[i as usize] & (OWNED_FLUID | OWNED_WALL) != 0 {
+            } else if !symmetric && i != j && flags[i] & (OWNED_FLUID | OWNED_WALL) != 0 {
                 b.full(i, j);
             }
         }

@@ -8,7 +8,8 @@ use sph_solver::grid::Grid;
 use sph_solver::halo::add_periodic_ghosts;
 use sph_solver::math::{Real, Vector};
 use sph_solver::pairs::{
-    brute_force_pairs, build_pairs, role_flags, PairList, PairOrder, Stencils, OWNED_FLUID,
+    brute_force_pairs, build_pairs, role_flags, PairList, PairOrder, PairScratch, Stencils,
+    OWNED_FLUID,
 };
 use sph_solver::particles::{Particles, Phase, PhaseKind, PhaseTable, WALL_PHASE};
 use std::collections::BTreeMap;
@@ -82,7 +83,15 @@ fn check<const D: usize>(
             for order in [PairOrder::CubeCentred, PairOrder::ParticleCentred] {
                 let mut list = PairList::default();
                 build_pairs(
-                    &mut list, &parts.pos, &flags, &cells, &grid, &stencils, cutoff, order,
+                    &mut list,
+                    &mut PairScratch::default(),
+                    &parts.pos,
+                    &flags,
+                    &cells,
+                    &grid,
+                    &stencils,
+                    cutoff,
+                    order,
                     symmetric,
                 );
                 let label = format!("D={D} sorted={sorted} symmetric={symmetric} {order:?}");

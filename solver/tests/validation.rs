@@ -31,14 +31,14 @@ fn dambreak_front_matches_the_experiment() {
 }
 
 #[test]
-#[ignore = "fails its bars (pressure 5.2 % > 2 %, drift 0.15 dx > 0.05 dx at dx = 0.05): the pressure floor at the free surface leaves the corner particles unbalanced; see the solver report"]
+#[ignore = "fails its bars (dx = 0.05: pressure 4.2 % > 2 %, drift 0.14 dx > 0.05 dx; full size dx = 0.02: 18.5 %, 0.46 dx): the fixed walls feed acoustic noise that the artificial viscosity only partly damps; see the solver report"]
 fn hydrostatic_tank_pressure_and_rest() {
     let case = sample("hydrostatic-2d", Some(0.05)).unwrap();
     assert_passed(&hydrostatic(&case).unwrap());
 }
 
+/// CI size H/20 (20 particles across the gap); the 2 % bar holds at this size.
 #[test]
-#[ignore = "fails its bar (L2 3.8–4.3 % > 2 % at H/20 and H/40, the profile is uniformly ~4 % fast): see the solver report"]
 fn poiseuille_profile_matches_the_parabola() {
     let case = sample("poiseuille-2d", Some(5e-5)).unwrap();
     assert_passed(&poiseuille(&case).unwrap());

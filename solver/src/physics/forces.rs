@@ -1,7 +1,8 @@
 //! Hu & Adams (2006) momentum equation with the harmonic-mean inter-particle viscosity:
 //! m_i dv_i/dt = Σ_j [ −(p_i/σ_i² + p_j/σ_j²) W'_ij e_ij + η̄_ij (1/σ_i² + 1/σ_j²) W'_ij v_ij / r_ij ]
 //! (+ surface tension in issue 4) + m_i g. With F = W'/r both terms are F times a vector, so the
-//! loop needs no division; each pair is evaluated once and applied ± when symmetric.
+//! loop needs no division; each pair is evaluated once and applied ± when symmetric. The kernel
+//! gradient is normalized by the lattice moment M (see [`crate::kernel::lattice_gradient_moment`]).
 
 use crate::kernel::Kernel;
 use crate::math::{norm2, sub, Real, Vector};
@@ -56,6 +57,7 @@ pub fn pair_forces<const D: usize, K: Kernel<D>>(
     n_phases: usize,
     eta_pair: &[Real],
     factors: &ForceFactors,
+    gradient_scale: Real,
     force: &mut [Vector<D>],
 ) {
     force.fill([0.0; D]);
@@ -64,6 +66,7 @@ pub fn pair_forces<const D: usize, K: Kernel<D>>(
     for &[i, j] in &pairs.fluid {
         let (i, j) = (i as usize, j as usize);
         let f = pair_force(kernel, i, j, pos, vel, phase, n_phases, eta_pair, ps2, is2);
+        let f: Vector<D> = std::array::from_fn(|d| f[d] * gradient_scale);
         for d in 0..D {
             force[i][d] += f[d];
         }

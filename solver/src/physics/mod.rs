@@ -24,6 +24,8 @@ pub struct PhysicsParams<const D: usize> {
     pub min_pressure: Option<Real>,
     /// Volume of one wall particle (1 / σ_lattice, like a lattice fluid particle); σ_w = 1 / V_w.
     pub wall_volume: Real,
+    /// 1 / M of [`crate::kernel::lattice_gradient_moment`]: the kernel-gradient normalization.
+    pub gradient_scale: Real,
 }
 
 impl<const D: usize> PhysicsParams<D> {

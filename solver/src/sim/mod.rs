@@ -23,7 +23,7 @@ use crate::halo::add_periodic_ghosts;
 use crate::kernel::Kernel;
 use crate::math::{norm, norm2, Real, Vector};
 use crate::pairs::{
-    build_pairs, role_flags, PairList, PairOrder, Stencils, OWNED_FLUID, OWNED_WALL,
+    build_pairs, role_flags, PairList, PairOrder, PairScratch, Stencils, OWNED_FLUID, OWNED_WALL,
 };
 use crate::particles::{Particles, PhaseTable};
 use crate::physics::density::number_density;
@@ -72,6 +72,7 @@ struct Workspace<const D: usize> {
     compactor: Compactor<D>,
     cells: CellList,
     pairs: PairList,
+    pair_scratch: PairScratch<D>,
     flags: Vec<u8>,
     walls: Vec<u32>,
     factors: ForceFactors,
@@ -247,6 +248,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let t0 = self.timers.start();
         build_pairs(
             &mut ws.pairs,
+            &mut ws.pair_scratch,
             &parts.pos,
             &ws.flags,
             &ws.cells,
@@ -308,6 +310,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             self.phases.phases.len(),
             &self.eta_pair,
             &ws.factors,
+            self.physics.gradient_scale,
             &mut parts.acc,
         );
         let mut bad = None;
