@@ -23,11 +23,11 @@ pub enum Error {
     H5Part(#[from] sph_h5part::Error),
     #[error("{}: {message}", path.display())]
     Input { path: PathBuf, message: String },
-    #[error("{}: {source}", path.display())]
+    // The I/O error is part of the message, not a source, so chains print it once.
+    #[error("{}: {error}", path.display())]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
 }
 

@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 /// Which particles to keep.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Phase {
-    /// By name, resolved through the file's `phase_names` attribute (default gas, liquid, wall).
+    /// By name: the file's `phase_names` attribute, else the convention gas = 0, liquid = 1,
+    /// wall = 2.
     Name(String),
     /// By numeric phase id.
     Id(u8),
@@ -52,15 +53,25 @@ fn phase_id(reader: &Reader, phase: &Phase) -> Result<u8> {
     };
     let names: Vec<String> = match reader.attr_opt("phase_names")? {
         Some(v) => v.as_strs().map(|s| s.to_vec()).unwrap_or_default(),
-        None => ["gas", "liquid", "wall"].map(String::from).to_vec(),
+        None => Vec::new(),
     };
+    // The file's own names first (e.g. "water"), then the suite's convention (DESIGN.md §2).
+    let conventional = ["gas", "liquid", "wall"];
     names
         .iter()
         .position(|n| n.eq_ignore_ascii_case(name))
+        .or_else(|| {
+            conventional
+                .iter()
+                .position(|n| n.eq_ignore_ascii_case(name))
+        })
         .map(|i| i as u8)
         .ok_or_else(|| Error::Input {
             path: reader.path().to_path_buf(),
-            message: format!("unknown phase '{name}' (the file's phases are {names:?})"),
+            message: format!(
+                "unknown phase '{name}' (the file's phases are {names:?}; conventional names \
+                 are {conventional:?}; or give a numeric id)"
+            ),
         })
 }
 

@@ -34,9 +34,9 @@ impl Default for PlyOptions {
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
-    move |source| Error::Io {
+    move |error| Error::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     }
 }
 
@@ -108,7 +108,7 @@ fn write_atomically(path: &Path, ply: &mut Ply<DefaultElement>) -> Result<()> {
     }
     tmp.persist(path).map_err(|e| Error::Io {
         path: path.to_path_buf(),
-        source: e.error,
+        error: e.error,
     })?;
     Ok(())
 }

@@ -23,6 +23,9 @@ fn write_case(path: &Path, dx: f64, dimension: u64, nan: bool) {
     let mut w = Writer::create(path, WriterOptions::default()).unwrap();
     w.set_attr("dx", dx).unwrap();
     w.set_attr("dimension", dimension).unwrap();
+    // As the solver writes them: "liquid" must still select phase 1 by convention.
+    let names: Vec<String> = ["unused", "water", "wall"].map(String::from).to_vec();
+    w.set_attr("phase_names", names).unwrap();
     for step in 0..2u64 {
         let mut pts = clouds::ball(9.0, dx, 0.0, 0, [step as f64 * dx, 0.0, 0.0]);
         if dimension == 2 {
@@ -107,6 +110,20 @@ fn alpha_iso_check_and_compare_on_a_real_file() {
         assert!((vol - ball).abs() / ball < 0.05, "{vol} vs {ball}");
     }
     assert!(out.contains("step 0") && out.contains("step 1"), "{out}");
+
+    let (ok, out, err) = run(&[
+        "alpha",
+        h,
+        "--step",
+        "0",
+        "--phase",
+        "water",
+        "--alpha",
+        "1.5",
+        "-o",
+        dir.path().join("w.ply").to_str().unwrap(),
+    ]);
+    assert!(ok && out.contains("1 components"), "{out}{err}");
 
     let iso = dir.path().join("iso.ply");
     let (ok, _, err) = run(&[
