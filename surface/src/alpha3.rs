@@ -134,7 +134,7 @@ pub fn alpha_shape_3d(points: &[Point3], params: &AlphaParams) -> Result<Mesh> {
         let kept = kept_tets(&d, alpha_abs);
         boundary_facets(&d, &kept, |_| true)
     } else {
-        crate::blocks::block_facets(points, alpha_abs, blocks)?
+        crate::blocks::block_facets(points, alpha_abs, blocks, params.blocks == 0)?
     };
     let mut facets: Vec<[u32; 3]> = facets.into_iter().map(crate::mesh::canonical).collect();
     facets.sort_unstable();

@@ -193,7 +193,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         let same = pm?.canonical_facets() == mesh.canonical_facets();
         let blocks = pool.install(|| sph_surface::blocks::block_count(n, 0));
         row(
-            &format!("alpha-shape, {blocks} blocks, {} threads", args.threads),
+            &format!("alpha-shape, ≤{blocks} slabs, {} threads", args.threads),
             n,
             m,
             format!("equals single block: {same}"),

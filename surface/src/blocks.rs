@@ -38,8 +38,14 @@ pub fn block_count(n: usize, requested: usize) -> usize {
     n.div_ceil(POINTS_PER_BLOCK).div_ceil(threads) * threads
 }
 
-/// Boundary facets (global indices, outward) of the α-shape built from `blocks` slabs.
-pub fn block_facets(points: &[Point3], alpha_abs: Real, blocks: usize) -> Result<Vec<[u32; 3]>> {
+/// Boundary facets (global indices, outward) of the α-shape built from at most `blocks` slabs
+/// (`automatic`: the count came from [`block_count`] and may be lowered further for thin slabs).
+pub fn block_facets(
+    points: &[Point3],
+    alpha_abs: Real,
+    blocks: usize,
+    automatic: bool,
+) -> Result<Vec<[u32; 3]>> {
     if let Some(i) = points.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
         return Err(Error::NonFinite { index: i });
     }
@@ -54,9 +60,11 @@ pub fn block_facets(points: &[Point3], alpha_abs: Real, blocks: usize) -> Result
     let axis = (0..3)
         .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
         .unwrap_or(0);
-    // Slabs thinner than 6α would be mostly overlap.
+    // Slabs thinner than 6α would be mostly overlap; when the count is automatic, keep slabs at
+    // least 20α wide so the 3α overlap on each side adds at most 30 % points.
     let width = hi[axis] - lo[axis];
-    let blocks = blocks.min((width / (6.0 * alpha_abs)).floor().max(1.0) as usize);
+    let min_width = if automatic { 20.0 } else { 6.0 } * alpha_abs;
+    let blocks = blocks.min((width / min_width).floor().max(1.0) as usize);
     let mut coords: Vec<Real> = points.iter().map(|p| p[axis]).collect();
     let mut cuts = vec![Real::NEG_INFINITY];
     for b in 1..blocks {
