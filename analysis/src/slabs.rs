@@ -303,9 +303,8 @@ pub(crate) fn analyze_out_of_core(
     })
 }
 
-/// The slab labelling alone, for positions already in memory (tests and the benchmark's
-/// out-of-core figures use it to check the slab merge without files): labels equal to
-/// [`crate::label_clusters`] exactly.
+/// The slab labelling alone, for positions already in memory (the tests check the slab merge
+/// with it without files): labels equal to [`crate::label_clusters`] exactly.
 pub fn label_clusters_slabs(
     positions: &Positions<'_>,
     particle_ids: Option<&[u64]>,
