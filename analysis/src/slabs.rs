@@ -25,6 +25,9 @@ use crate::union_find::UnionFind;
 
 const HISTOGRAM_BINS: usize = 4096;
 
+/// Wrapped slab-axis coordinate range `(min, max)` of one streamed chunk.
+type ChunkRange = (Real, Real);
+
 /// Reads `names` for the element range `start..end`.
 fn read_columns(
     s: &StepReader,
@@ -57,20 +60,32 @@ fn for_each_selected_chunk(
     Ok(())
 }
 
-/// Slab cut positions along `axis`: `slabs + 1` ascending values covering every coordinate.
-fn slab_cuts(s: &StepReader, mask: &[bool], params: &Params, selected: usize) -> Result<Vec<Real>> {
+/// Slab cut positions along `axis` (`slabs + 1` ascending values covering every coordinate) and
+/// the wrapped coordinate range of every chunk (all phases), so slab passes skip chunks that
+/// cannot reach the slab.
+fn slab_cuts(
+    s: &StepReader,
+    mask: &[bool],
+    params: &Params,
+    selected: usize,
+) -> Result<(Vec<Real>, Vec<ChunkRange>)> {
     let axis = params.slab_axis;
     let name = ["x", "y", "z"][axis];
     let periodic = &params.periodic;
     let (mut lo, mut hi) = (Real::INFINITY, Real::NEG_INFINITY);
-    for_each_selected_chunk(s, mask, &[name], params.chunk_len, |start, cols| {
-        for (i, &v) in cols[0].iter().enumerate() {
+    let mut chunk_ranges = Vec::with_capacity(mask.len().div_ceil(params.chunk_len));
+    s.for_each_chunk::<Real>(name, params.chunk_len, |start, chunk| {
+        let (mut cmin, mut cmax) = (Real::INFINITY, Real::NEG_INFINITY);
+        for (i, &v) in chunk.iter().enumerate() {
+            let w = periodic.wrap(axis, v);
+            cmin = cmin.min(w);
+            cmax = cmax.max(w);
             if mask[start + i] {
-                let w = periodic.wrap(axis, v);
                 lo = lo.min(w);
                 hi = hi.max(w);
             }
         }
+        chunk_ranges.push((cmin, cmax));
         Ok(())
     })?;
     let slabs = params.slabs.unwrap_or(1).max(1);
@@ -105,7 +120,21 @@ fn slab_cuts(s: &StepReader, mask: &[bool], params: &Params, selected: usize) ->
         cuts.push(hi);
     }
     cuts.push(last);
-    Ok(cuts)
+    Ok((cuts, chunk_ranges))
+}
+
+/// Whether some coordinate in `[cmin, cmax]` can lie in `[a − h, b + h)`, periodic images
+/// included.
+fn range_touches(
+    cmin: Real,
+    cmax: Real,
+    a: Real,
+    b: Real,
+    h: Real,
+    period: Option<(Real, Real)>,
+) -> bool {
+    let touches = |shift: Real| cmax + shift >= a - h && cmin + shift < b + h;
+    touches(0.0) || period.is_some_and(|(lo, hi)| touches(hi - lo) || touches(lo - hi))
 }
 
 /// Whether coordinate `c` (wrapped) lies in `[a − h, b + h)`, periodic images included.
@@ -126,7 +155,7 @@ pub(crate) fn analyze_out_of_core(
     let k = dim.count();
     let coords = &["x", "y", "z"][..k];
     let selected = mask.iter().filter(|&&m| m).count();
-    let cuts = slab_cuts(s, mask, params, selected)?;
+    let (cuts, chunk_ranges) = slab_cuts(s, mask, params, selected)?;
     let axis = params.slab_axis;
     let period = params.periodic.axes[axis];
     let link = resolved.ccl.link_length;
@@ -146,6 +175,12 @@ pub(crate) fn analyze_out_of_core(
         while start < mask.len() {
             let end = (start + params.chunk_len).min(mask.len());
             let n_sel = mask[start..end].iter().filter(|&&m| m).count() as u32;
+            let (cmin, cmax) = chunk_ranges[start / params.chunk_len];
+            if !range_touches(cmin, cmax, a, b, 2.0 * h, period) {
+                g += n_sel;
+                start = end;
+                continue;
+            }
             let phase = if has_walls {
                 Some(s.read_range::<u8>("phase", start..end)?)
             } else {
