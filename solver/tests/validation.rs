@@ -22,8 +22,11 @@ fn switches_give_the_same_state_after_ten_steps() {
     assert_passed(&switches(10).unwrap());
 }
 
-/// CI size dx = 0.04 m (1 250 water particles). The bar is the issue's 5 %: it holds at this
-/// resolution (3.3 % measured), so no looser CI tolerance is needed.
+/// CI size dx = 0.04 m (1 250 water particles), bar 5 % as in the issue: it holds here
+/// (3.3 % measured). Caution: at the full resolution of `sph-solve validate` (dx = 0.01 m) the
+/// same case measures 7.3 % and FAILS the bar — the simulated front runs ahead of the experiment
+/// (no gate, no bottom friction in the model), and the coarse CI run is closer only because its
+/// blunt front is slower. See docs/validation/README.md.
 #[test]
 fn dambreak_front_matches_the_experiment() {
     let case = sample("dambreak-2d", Some(0.04)).unwrap();
