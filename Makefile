@@ -8,7 +8,7 @@ export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
 
 OUT ?= out
 
-.PHONY: setup test demo
+.PHONY: setup test demo validate bench
 setup:
 	@scripts/setup
 
@@ -22,3 +22,13 @@ demo: setup
 	cargo build --release -p sph-h5part --bin h5part --example write_sample
 	target/release/examples/write_sample $(OUT)/sample-disc-2d.h5part
 	target/release/h5part inspect $(OUT)/sample-disc-2d.h5part
+
+# Every validation case at full resolution: docs/validation/README.md and one PNG per case.
+validate: setup
+	cargo run --release -p sph-solver --bin sph-solve -- validate --out docs/validation
+
+# The benchmark programs; their figures go to BENCHMARKS.md.
+bench: setup
+	cargo run --release -p sph-solver --bin sph-solve -- bench
+	cargo run --release -p sph-surface --bin sph-surface -- bench
+	cargo run --release -p sph-analysis --bin sph-analysis -- bench

@@ -38,6 +38,38 @@ pub(crate) const STEP_PREFIX: &str = "Step#";
 /// Steps being written live under this prefix until complete; readers never see them.
 pub(crate) const PARTIAL_PREFIX: &str = ".partial-";
 
+/// How every file is opened. HDF5's advisory file locks live on file descriptors that HDF5
+/// opens without close-on-exec, so a child process started while a file is open (a test, a
+/// pipeline stage, `mpirun`) inherits the lock and keeps the file locked after we close it.
+/// Locking is off: writers publish whole files by rename and series steps by a group move, so
+/// a reader never sees a half-written file or step, locks or not.
+pub(crate) fn file_options() -> hdf5::FileBuilder {
+    let mut builder = hdf5::File::with_options();
+    builder.with_fapl(|fapl| fapl.file_locking(false));
+    builder
+}
+
+/// Why `path` could not be opened: a file that does not carry the HDF5 signature is "not an
+/// HDF5 file"; one that does failed for another reason, which the HDF5 error tells.
+pub(crate) fn open_error(path: &std::path::Path, error: hdf5::Error) -> Error {
+    const SIGNATURE: &[u8; 8] = b"\x89HDF\r\n\x1a\n";
+    let mut head = [0u8; 8];
+    let is_hdf5 = std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
+        .is_ok()
+        && &head == SIGNATURE;
+    if is_hdf5 {
+        Error::Open {
+            path: path.to_path_buf(),
+            reason: error.to_string(),
+        }
+    } else {
+        Error::NotHdf5 {
+            path: path.to_path_buf(),
+        }
+    }
+}
+
 pub(crate) fn step_group_name(index: u64) -> String {
     format!("{STEP_PREFIX}{index}")
 }

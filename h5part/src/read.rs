@@ -52,9 +52,9 @@ impl Reader {
             path: path.to_path_buf(),
             reason: e.to_string(),
         })?;
-        let file = hdf5::File::open(path).map_err(|_| Error::NotHdf5 {
-            path: path.to_path_buf(),
-        })?;
+        let file = crate::file_options()
+            .open(path)
+            .map_err(|e| crate::open_error(path, e))?;
         Ok(Reader {
             file,
             path: path.to_path_buf(),

@@ -59,7 +59,9 @@ impl Writer {
 
     fn create_temp(path: &Path, options: WriterOptions, whole_file: bool) -> Result<Writer> {
         let temp = temp_name(path);
-        let file = hdf5::File::create(&temp).at(path, || "create file".into())?;
+        let file = crate::file_options()
+            .create(&temp)
+            .at(path, || "create file".into())?;
         Ok(Writer {
             file: Some(file),
             path: path.to_path_buf(),
@@ -79,9 +81,9 @@ impl Writer {
         if !path.exists() {
             return Self::create_temp(path, options, false);
         }
-        let file = hdf5::File::open_rw(path).map_err(|_| Error::NotHdf5 {
-            path: path.to_path_buf(),
-        })?;
+        let file = crate::file_options()
+            .open_rw(path)
+            .map_err(|e| crate::open_error(path, e))?;
         let names = file.member_names().at(path, || "list groups".into())?;
         for stale in names.iter().filter(|n| n.starts_with(PARTIAL_PREFIX)) {
             file.unlink(stale)

@@ -1,5 +1,23 @@
 //! `sph-viewer`: rerun recordings of SPH runs.
 //!
-//! Owns the conversion of H5Part series, surface meshes and droplet tables into `.rrd`
-//! recordings. It computes nothing physical itself; surfaces and droplets come from
-//! `sph-surface` and `sph-analysis`.
+//! Owns the conversion of an H5Part series into a `.rrd` recording (rerun 0.36): timelines
+//! `step` and `time`, liquid particles and a gas slab coloured by speed, static walls, the
+//! liquid surface and droplets per step, and scalar series of droplet count, Sauter diameter
+//! and liquid volume. It computes nothing physical itself: surfaces and droplets come through
+//! the [`Overlays`] trait, which the `sph-view` binary implements with `sph-surface` and
+//! `sph-analysis`.
+//!
+//! Entry point: [`record`] with [`RecordParams`]. Entity and timeline names are in [`entity`]
+//! and [`timeline`].
+
+mod colormap;
+mod error;
+mod overlay;
+mod particles;
+mod record;
+
+pub use colormap::ColorScale;
+pub use error::{Error, Result};
+pub use overlay::{sauter_diameter, DropletMarker, NoOverlays, Overlays, SurfaceMesh};
+pub use particles::{read_step_particles, ParticleSelection, Slab, StepParticles};
+pub use record::{entity, record, timeline, RecordParams, RecordSummary};

@@ -1,0 +1,131 @@
+//! `sph-view`: write rerun recordings of SPH runs.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use sph_viewer::{record, NoOverlays, RecordParams, Slab};
+
+#[derive(Parser)]
+#[command(
+    name = "sph-view",
+    version,
+    about = "Rerun recordings of SPH atomization runs"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Record an H5Part series into an .rrd file (open it with `rerun FILE.rrd`).
+    Record(RecordArgs),
+}
+
+#[derive(clap::Args)]
+struct RecordArgs {
+    /// The H5Part series (a merged file for multi-rank runs).
+    input: PathBuf,
+    #[arg(long)]
+    output: PathBuf,
+    /// Inclusive step range `A..B` (or one step `A`).
+    #[arg(long)]
+    steps: Option<String>,
+    /// Record every K-th step of the range.
+    #[arg(long, default_value_t = 1)]
+    stride: usize,
+    /// Show one particle in K (chosen by particle id, the same in every step).
+    #[arg(long, default_value_t = 1)]
+    decimate: u64,
+    /// Gas slab: axis (x, y or z), centre and full width in metres, e.g. `z:0.0:2e-5`.
+    #[arg(long)]
+    slab: Option<String>,
+    /// Leave out the gas slab.
+    #[arg(long)]
+    no_gas: bool,
+    /// Leave out the liquid particles.
+    #[arg(long)]
+    no_liquid: bool,
+    /// Leave out the walls.
+    #[arg(long)]
+    no_walls: bool,
+    /// Upper end of the speed colour scale in m/s (default: the largest speed recorded).
+    #[arg(long)]
+    speed_max: Option<f64>,
+}
+
+fn parse_steps(text: &str) -> anyhow::Result<(u64, u64)> {
+    let parse = |s: &str| {
+        s.trim()
+            .parse::<u64>()
+            .with_context(|| format!("bad step `{s}`"))
+    };
+    match text.split_once("..") {
+        Some((a, b)) => Ok((parse(a)?, parse(b)?)),
+        None => parse(text).map(|a| (a, a)),
+    }
+}
+
+fn parse_slab(text: &str) -> anyhow::Result<Slab> {
+    let parts: Vec<&str> = text.split(':').collect();
+    let [axis, center, width] = parts[..] else {
+        anyhow::bail!("slab `{text}` is not AXIS:CENTER:WIDTH");
+    };
+    let axis = match axis {
+        "x" => 0,
+        "y" => 1,
+        "z" => 2,
+        other => anyhow::bail!("slab axis `{other}` is not x, y or z"),
+    };
+    let number = |s: &str| {
+        s.parse::<f64>()
+            .with_context(|| format!("bad number `{s}` in slab"))
+    };
+    Ok(Slab {
+        axis,
+        center: number(center)?,
+        half_width: 0.5 * number(width)?,
+    })
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    let Command::Record(args) = cli.command;
+    let mut params = RecordParams::new(&args.input, &args.output);
+    params.steps = args.steps.as_deref().map(parse_steps).transpose()?;
+    params.stride = args.stride;
+    params.selection.decimate = args.decimate;
+    params.selection.slab = args.slab.as_deref().map(parse_slab).transpose()?;
+    params.gas_slice = !args.no_gas;
+    params.liquid_particles = !args.no_liquid;
+    params.walls = !args.no_walls;
+    params.speed_max = args.speed_max;
+    let bar = ProgressBar::new(0).with_style(
+        ProgressStyle::with_template("record {bar:30} {pos}/{len} steps {elapsed}")
+            .expect("a valid template"),
+    );
+    let summary = record(&params, &mut NoOverlays, &mut |done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    })?;
+    bar.finish_and_clear();
+    println!(
+        "wrote {} ({} steps); open it with: rerun {}",
+        summary.output.display(),
+        summary.steps.len(),
+        summary.output.display()
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("sph-view: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

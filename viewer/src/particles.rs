@@ -1,0 +1,187 @@
+//! The particle layers of one step — liquid particles, a slab of gas, walls — read by
+//! streaming: the `phase` (and slab coordinate, and `id`) columns are scanned in chunks to build
+//! one selection mask, then only the selected particles' positions and velocities are read.
+
+use sph_h5part::{Reader, StepReader};
+
+use crate::error::{Error, Result};
+
+/// Which particles a recording shows, and how many of them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParticleSelection {
+    /// The `phase` value of the liquid (1 in the suite's files).
+    pub liquid_phase: u8,
+    /// The `phase` value of the gas (0).
+    pub gas_phase: u8,
+    /// The `phase` value of walls (2).
+    pub wall_phase: u8,
+    /// Keep one liquid (and gas) particle in `decimate`, chosen by particle id so the same
+    /// particles are shown in every step.
+    pub decimate: u64,
+    /// The gas slab: particles with |coordinate[axis] − center| ≤ half_width. In a 2D run the
+    /// whole plane is the slab.
+    pub slab: Option<Slab>,
+}
+
+/// A slab of space, normal to one coordinate axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Slab {
+    pub axis: usize,
+    pub center: f64,
+    pub half_width: f64,
+}
+
+impl Default for ParticleSelection {
+    fn default() -> Self {
+        ParticleSelection {
+            liquid_phase: 1,
+            gas_phase: 0,
+            wall_phase: 2,
+            decimate: 1,
+            slab: None,
+        }
+    }
+}
+
+/// Positions and speeds of one layer of particles, as the viewer draws them.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Layer {
+    pub positions: Vec<[f32; 3]>,
+    pub speeds: Vec<f32>,
+}
+
+/// The layers of one step.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StepParticles {
+    pub liquid: Layer,
+    pub gas_slice: Layer,
+    pub walls: Layer,
+    /// Σ m/ρ over all liquid particles (not only the shown ones), or count × dx^D without
+    /// `m`/`rho`.
+    pub liquid_volume: f64,
+}
+
+const CHUNK: usize = 1 << 16;
+
+/// Read the layers of `step`. `with_walls` reads the wall particles too (walls are static, so
+/// a recording reads them once). `cell_volume` is dx^D, used when `m` or `rho` are absent.
+pub fn read_step_particles(
+    reader: &Reader,
+    step: &StepReader,
+    selection: &ParticleSelection,
+    with_walls: bool,
+    cell_volume: f64,
+) -> Result<StepParticles> {
+    let n = step.len()?;
+    for name in ["x", "y", "z", "phase"] {
+        if !step.has(name) {
+            return Err(Error::Input(sph_h5part::Error::MissingDataset {
+                path: reader.path().to_path_buf(),
+                step: step.index(),
+                dataset: name.into(),
+            }));
+        }
+    }
+    let has_ids = step.has("id");
+    let slab_name = selection.slab.map(|s| ["x", "y", "z"][s.axis]);
+    let decimate = selection.decimate.max(1);
+    // One pass over the small columns builds the masks; no position column is held whole.
+    let mut liquid_all = vec![false; n];
+    let mut shown = vec![false; n];
+    step.for_each_chunk::<u8>("phase", CHUNK, |offset, phases| {
+        let range = offset..offset + phases.len();
+        let ids = if has_ids {
+            step.read_range::<u64>("id", range.clone())?
+        } else {
+            (range.start as u64..range.end as u64).collect()
+        };
+        let slab_coord = match slab_name {
+            Some(name) => Some(step.read_range::<f64>(name, range.clone())?),
+            None => None,
+        };
+        for (k, &p) in phases.iter().enumerate() {
+            let i = offset + k;
+            let kept = ids[k] % decimate == 0;
+            if p == selection.liquid_phase {
+                liquid_all[i] = true;
+                shown[i] = kept;
+            } else if p == selection.gas_phase {
+                let in_slab = match (selection.slab, &slab_coord) {
+                    (Some(s), Some(c)) => (c[k] - s.center).abs() <= s.half_width,
+                    _ => true,
+                };
+                shown[i] = kept && in_slab;
+            } else if p == selection.wall_phase {
+                shown[i] = with_walls;
+            }
+        }
+        Ok(())
+    })?;
+
+    let liquid_volume = if step.has("m") && step.has("rho") {
+        let m = step.read_masked::<f64>("m", &liquid_all)?;
+        let rho = step.read_masked::<f64>("rho", &liquid_all)?;
+        m.iter().zip(&rho).map(|(m, r)| m / r).sum()
+    } else {
+        liquid_all.iter().filter(|&&l| l).count() as f64 * cell_volume
+    };
+    drop(liquid_all);
+
+    let read = |name: &str| step.read_masked::<f64>(name, &shown);
+    let (x, y, z) = (read("x")?, read("y")?, read("z")?);
+    let velocity = |name: &str| -> Result<Vec<f64>> {
+        if step.has(name) {
+            Ok(read(name)?)
+        } else {
+            Ok(vec![0.0; x.len()])
+        }
+    };
+    let (vx, vy, vz) = (velocity("vx")?, velocity("vy")?, velocity("vz")?);
+    let phase = step.read_masked::<u8>("phase", &shown)?;
+    let mut out = StepParticles {
+        liquid_volume,
+        ..StepParticles::default()
+    };
+    for k in 0..x.len() {
+        let layer = if phase[k] == selection.liquid_phase {
+            &mut out.liquid
+        } else if phase[k] == selection.gas_phase {
+            &mut out.gas_slice
+        } else {
+            &mut out.walls
+        };
+        layer
+            .positions
+            .push([x[k] as f32, y[k] as f32, z[k] as f32]);
+        let speed = (vx[k] * vx[k] + vy[k] * vy[k] + vz[k] * vz[k]).sqrt();
+        layer.speeds.push(speed as f32);
+    }
+    Ok(out)
+}
+
+/// The largest particle speed in `step`, streamed in chunks (for a colour scale that means the
+/// same in every step).
+pub fn max_speed(step: &StepReader) -> Result<f64> {
+    if !(step.has("vx") && step.has("vy")) {
+        return Ok(0.0);
+    }
+    let has_vz = step.has("vz");
+    let mut max: f64 = 0.0;
+    step.for_each_chunk::<f64>("vx", CHUNK, |offset, vx| {
+        let range = offset..offset + vx.len();
+        let vy = step.read_range::<f64>("vy", range.clone())?;
+        let vz = if has_vz {
+            step.read_range::<f64>("vz", range)?
+        } else {
+            vec![0.0; vx.len()]
+        };
+        for k in 0..vx.len() {
+            let s = (vx[k] * vx[k] + vy[k] * vy[k] + vz[k] * vz[k]).sqrt();
+            if s.is_finite() {
+                max = max.max(s);
+            }
+        }
+        Ok(())
+    })?;
+    Ok(max)
+}
