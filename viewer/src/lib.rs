@@ -4,19 +4,21 @@
 //! `step` and `time`, liquid particles and a gas slab coloured by speed, static walls, the
 //! liquid surface and droplets per step, and scalar series of droplet count, Sauter diameter
 //! and liquid volume. It computes nothing physical itself: surfaces and droplets come through
-//! the [`Overlays`] trait, which the `sph-view` binary implements with `sph-surface` and
-//! `sph-analysis`.
+//! the [`Overlays`] trait; [`ComputedOverlays`] implements it with `sph-surface` (α-shape or
+//! iso-surface) and `sph-analysis` (droplet labelling).
 //!
 //! Entry point: [`record`] with [`RecordParams`]. Entity and timeline names are in [`entity`]
 //! and [`timeline`].
 
 mod colormap;
+mod computed;
 mod error;
 mod overlay;
 mod particles;
 mod record;
 
 pub use colormap::ColorScale;
+pub use computed::{ComputedOverlays, SurfaceKind};
 pub use error::{Error, Result};
 pub use overlay::{sauter_diameter, DropletMarker, NoOverlays, Overlays, SurfaceMesh};
 pub use particles::{read_step_particles, ParticleSelection, Slab, StepParticles};

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use sph_viewer::{record, NoOverlays, RecordParams, Slab};
+use sph_viewer::{record, ComputedOverlays, RecordParams, Slab, SurfaceKind};
 
 #[derive(Parser)]
 #[command(
@@ -55,6 +55,28 @@ struct RecordArgs {
     /// Upper end of the speed colour scale in m/s (default: the largest speed recorded).
     #[arg(long)]
     speed_max: Option<f64>,
+    /// Liquid surface per step (3D files): α-shape, iso-surface or none.
+    #[arg(long, value_enum, default_value_t = SurfaceArg::Alpha)]
+    surface: SurfaceArg,
+    /// α of the α-shape in units of dx.
+    #[arg(long, default_value_t = 1.5)]
+    alpha: f64,
+    /// Grid cell of the iso-surface in units of dx.
+    #[arg(long, default_value_t = 0.5)]
+    cell: f64,
+    /// Droplet link length in units of dx.
+    #[arg(long, default_value_t = 1.5)]
+    link: f64,
+    /// Leave out the droplets and their series.
+    #[arg(long)]
+    no_droplets: bool,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum SurfaceArg {
+    Alpha,
+    Iso,
+    None,
 }
 
 fn parse_steps(text: &str) -> anyhow::Result<(u64, u64)> {
@@ -106,7 +128,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         ProgressStyle::with_template("record {bar:30} {pos}/{len} steps {elapsed}")
             .expect("a valid template"),
     );
-    let summary = record(&params, &mut NoOverlays, &mut |done, total| {
+    let mut overlays = ComputedOverlays {
+        surface: match args.surface {
+            SurfaceArg::Alpha => SurfaceKind::Alpha { alpha: args.alpha },
+            SurfaceArg::Iso => SurfaceKind::Iso { cell: args.cell },
+            SurfaceArg::None => SurfaceKind::None,
+        },
+        droplet_link: (!args.no_droplets).then_some(args.link),
+    };
+    let summary = record(&params, &mut overlays, &mut |done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     })?;

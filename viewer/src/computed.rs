@@ -1,0 +1,125 @@
+//! Overlays computed from the particles with the suite's own libraries: the liquid surface by
+//! `sph-surface` (α-shape or iso-surface) and the droplets by `sph-analysis` (kd-tree
+//! friends-of-friends), so `sph-view record` needs nothing but the H5Part series.
+
+use sph_analysis::{analyze_step, Params as DropletParams};
+use sph_h5part::{Reader, StepReader};
+use sph_surface::load::Phase;
+use sph_surface::{alpha_shape_3d, iso_surface, load_liquid, AlphaParams, IsoParams, Mesh};
+
+use crate::overlay::{DropletMarker, Overlays, SurfaceMesh};
+
+/// Which surface to draw.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SurfaceKind {
+    /// No surface.
+    None,
+    /// Regularized α-shape with α in units of dx (the paper's method).
+    Alpha { alpha: f64 },
+    /// Marching-cubes iso-surface of the colour field, grid cell in units of dx.
+    Iso { cell: f64 },
+}
+
+/// Surfaces and droplets computed per step. Surfaces are drawn for 3D files only (a 2D
+/// α-shape is a polyline, not a mesh).
+pub struct ComputedOverlays {
+    pub surface: SurfaceKind,
+    /// Droplets labelled with this link length in dx (`None`: no droplets).
+    pub droplet_link: Option<f64>,
+}
+
+impl Overlays for ComputedOverlays {
+    fn surface(
+        &mut self,
+        reader: &Reader,
+        step: &StepReader,
+    ) -> Result<Option<SurfaceMesh>, String> {
+        if self.surface == SurfaceKind::None {
+            return Ok(None);
+        }
+        let liquid = load_liquid(reader.path(), step.index(), &Phase::Name("liquid".into()))
+            .map_err(|e| e.to_string())?;
+        if liquid.dimension != 3 {
+            return Ok(None);
+        }
+        let dx = liquid
+            .dx
+            .ok_or_else(|| "no `dx` file attribute".to_string())?;
+        let mesh = match self.surface {
+            SurfaceKind::None => return Ok(None),
+            SurfaceKind::Alpha { alpha } => alpha_shape_3d(
+                &liquid.points,
+                &AlphaParams {
+                    alpha,
+                    dx,
+                    blocks: 0,
+                },
+            ),
+            SurfaceKind::Iso { cell } => iso_surface(
+                &liquid.points,
+                None,
+                &IsoParams {
+                    dx,
+                    cell,
+                    ..IsoParams::default()
+                },
+            ),
+        }
+        .map_err(|e| e.to_string())?;
+        Ok(Some(surface_mesh(&mesh, liquid.velocity.as_deref())))
+    }
+
+    fn droplets(
+        &mut self,
+        reader: &Reader,
+        step: &StepReader,
+    ) -> Result<Option<Vec<DropletMarker>>, String> {
+        let Some(link) = self.droplet_link else {
+            return Ok(None);
+        };
+        let params = DropletParams {
+            link,
+            ..DropletParams::default()
+        };
+        match analyze_step(reader, step.index(), &params) {
+            Ok(analysis) => Ok(Some(
+                analysis
+                    .records
+                    .iter()
+                    .map(|r| DropletMarker {
+                        droplet_id: u64::from(r.droplet),
+                        center: r.centre,
+                        diameter: r.diameter,
+                        touches_wall: r.wall_contact,
+                    })
+                    .collect(),
+            )),
+            // A step without liquid has no droplets; that is data, not an error.
+            Err(sph_analysis::Error::NoSelectedParticles { .. }) => Ok(Some(Vec::new())),
+            Err(e) => Err(e.to_string()),
+        }
+    }
+}
+
+/// The viewer's mesh of a surface: f32 positions, vertex normals, and the speed of the source
+/// particle at each vertex of an α-shape (iso-surface vertices have no source particle).
+fn surface_mesh(mesh: &Mesh, velocity: Option<&[[f64; 3]]>) -> SurfaceMesh {
+    let to_f32 = |p: &[f64; 3]| [p[0] as f32, p[1] as f32, p[2] as f32];
+    let speeds = match velocity {
+        Some(v) if mesh.source.len() == mesh.vertices.len() => mesh
+            .source
+            .iter()
+            .map(|&i| {
+                let u = v[i as usize];
+                (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt() as f32
+            })
+            .collect(),
+        _ => Vec::new(),
+    };
+    SurfaceMesh {
+        positions: mesh.vertices.iter().map(to_f32).collect(),
+        triangles: mesh.triangles.clone(),
+        normals: mesh.vertex_normals().iter().map(to_f32).collect(),
+        speeds,
+    }
+}
