@@ -164,9 +164,9 @@ pub fn record(
             cell_volume,
         },
     );
-    rec.flush_blocking().map_err(|e| recording_error(out, e))?;
+    let flushed = rec.flush_blocking().map_err(|e| recording_error(out, e));
     drop(rec);
-    match result {
+    match result.and_then(|counts| flushed.map(|()| counts)) {
         Ok(droplet_counts) => {
             std::fs::rename(&temp, out).map_err(|source| Error::Io {
                 path: out.to_path_buf(),
