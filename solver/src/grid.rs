@@ -20,6 +20,18 @@ pub struct Grid<const D: usize> {
     pub cell_size: Vector<D>,
     inv_cell_size: Vector<D>,
     strides: [usize; D],
+    /// The whole domain box, which [`Grid::wrap`] and [`Grid::contains`] refer to: the grid's own
+    /// box, or the global box when the grid covers one rank's sub-domain ([`Grid::sub_grid`]).
+    pub domain: DomainBox<D>,
+}
+
+/// The simulation box: bounds and periodic axes.
+#[derive(Clone, Debug)]
+pub struct DomainBox<const D: usize> {
+    pub lo: Vector<D>,
+    pub hi: Vector<D>,
+    pub length: Vector<D>,
+    pub periodic: [bool; D],
 }
 
 impl<const D: usize> Grid<D> {
@@ -44,7 +56,22 @@ impl<const D: usize> Grid<D> {
             cell_size,
             inv_cell_size,
             strides,
+            domain: DomainBox {
+                lo,
+                hi,
+                length,
+                periodic,
+            },
         }
+    }
+
+    /// The search grid of the sub-box `[lo, hi]` of this grid's domain (one rank's sub-domain):
+    /// `imaged[d]` says which axes keep local periodic images (periodic axes not split among
+    /// ranks). Wrapping and containment still refer to the whole domain.
+    pub fn sub_grid(&self, lo: Vector<D>, hi: Vector<D>, imaged: [bool; D], cutoff: Real) -> Self {
+        let mut g = Grid::new(lo, hi, imaged, cutoff);
+        g.domain = self.domain.clone();
+        g
     }
 
     pub fn cell_count(&self) -> usize {
@@ -101,17 +128,19 @@ impl<const D: usize> Grid<D> {
 
     /// Is `x` inside the box along every non-periodic axis?
     pub fn contains(&self, x: &Vector<D>) -> bool {
-        (0..D).all(|d| self.periodic[d] || (x[d] >= self.lo[d] && x[d] <= self.hi[d]))
+        let b = &self.domain;
+        (0..D).all(|d| b.periodic[d] || (x[d] >= b.lo[d] && x[d] <= b.hi[d]))
     }
 
     /// Wrap a position into `[lo, hi)` along the periodic axes.
     #[inline(always)]
     pub fn wrap(&self, x: &mut Vector<D>) {
+        let b = &self.domain;
         for d in 0..D {
-            if self.periodic[d] && (x[d] < self.lo[d] || x[d] >= self.hi[d]) {
-                let mut v = self.lo[d] + (x[d] - self.lo[d]).rem_euclid(self.length[d]);
-                if v >= self.hi[d] {
-                    v -= self.length[d];
+            if b.periodic[d] && (x[d] < b.lo[d] || x[d] >= b.hi[d]) {
+                let mut v = b.lo[d] + (x[d] - b.lo[d]).rem_euclid(b.length[d]);
+                if v >= b.hi[d] {
+                    v -= b.length[d];
                 }
                 x[d] = v;
             }

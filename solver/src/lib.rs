@@ -26,6 +26,7 @@ pub mod io;
 pub mod kernel;
 pub mod math;
 pub mod pairs;
+pub mod parallel;
 pub mod particles;
 pub mod physics;
 pub mod sim;

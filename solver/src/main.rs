@@ -3,8 +3,10 @@
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use mpi::traits::*;
 use sph_solver::case::Case;
-use sph_solver::driver::{init, run, RunLimits, Start};
+use sph_solver::driver::{init, RunLimits};
+use sph_solver::parallel::run::{run, Callbacks, Start};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -31,7 +33,9 @@ enum Command {
     Run {
         /// The case file (optional with --restart: the series stores its case).
         case: Option<PathBuf>,
-        #[arg(long, required_unless_present = "restart", conflicts_with = "restart")]
+        /// Output directory (with --restart: continue into this new directory, e.g. on another
+        /// rank count).
+        #[arg(long, required_unless_present = "restart")]
         out: Option<PathBuf>,
         /// Number of steps to take (default: up to the end time).
         #[arg(long)]
@@ -68,14 +72,27 @@ fn load(path: impl AsRef<std::path::Path>) -> Result<Case> {
 }
 
 fn main() {
-    if let Err(e) = real_main() {
-        eprintln!("sph-solve: error: {e:#}");
+    let cli = Cli::parse();
+    // MPI is initialized for every command (a singleton without mpirun). A failing rank of a
+    // parallel job prints its error and aborts the job, so no other rank waits forever.
+    let Some(universe) = mpi::initialize() else {
+        eprintln!("sph-solve: error: MPI could not be initialized");
+        std::process::exit(1);
+    };
+    let world = universe.world();
+    if let Err(e) = real_main(cli, &world) {
+        eprintln!("sph-solve: error (rank {}): {e:#}", world.rank());
+        if world.size() > 1 {
+            world.abort(1);
+        }
+        drop(universe);
         std::process::exit(1);
     }
 }
 
-fn real_main() -> Result<()> {
-    match Cli::parse().command {
+fn real_main(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<()> {
+    let root = world.rank() == 0;
+    match cli.command {
         Command::Init { case, out } => {
             let case = load(&case)?;
             let series = init(&case, &out).context("initialization failed")?;
@@ -95,6 +112,7 @@ fn real_main() -> Result<()> {
                     dir,
                     from_step: n,
                     case: case.as_ref(),
+                    out_dir: out.as_deref(),
                 },
                 _ => Start::Fresh {
                     case: case
@@ -104,7 +122,7 @@ fn real_main() -> Result<()> {
                 },
             };
             let limits = RunLimits { steps, end_time };
-            let bar = if std::io::stderr().is_terminal() {
+            let bar = if root && std::io::stderr().is_terminal() {
                 let b = ProgressBar::new(steps.unwrap_or(1000));
                 b.set_style(
                     ProgressStyle::with_template(
@@ -133,16 +151,27 @@ fn real_main() -> Result<()> {
                     b.set_message(format!("t {t:.4e} step {step}"));
                 }
             };
-            let summary = run(start, limits, &mut on_output, &mut on_step).context("run failed")?;
+            let mut on_log = |line: &str| match &bar {
+                Some(b) => b.println(line),
+                None => println!("{line}"),
+            };
+            let callbacks = Callbacks {
+                on_output: &mut on_output,
+                on_step: &mut on_step,
+                on_log: &mut on_log,
+            };
+            let summary = run(world, start, limits, callbacks).context("run failed")?;
             if let Some(b) = &bar {
                 b.finish_and_clear();
             }
-            println!(
-                "done: {} steps in {:.1} s, output {}",
-                summary.steps,
-                summary.wall_seconds,
-                summary.series.display()
-            );
+            if root {
+                println!(
+                    "done: {} steps in {:.1} s, output {}",
+                    summary.steps,
+                    summary.wall_seconds,
+                    summary.series.display()
+                );
+            }
         }
         Command::Bench { quick } => sph_solver::bench::run_benchmarks(quick)?,
         Command::Validate { out, quick } => sph_solver::validation::run_all(&out, quick)?,

@@ -257,6 +257,8 @@ pub struct Case {
     pub fluids: Vec<FluidSpec>,
     #[serde(default, rename = "wall")]
     pub walls: Vec<WallSpec>,
+    #[serde(default)]
+    pub parallel: crate::parallel::ParallelSpec,
     /// The file text (stored in every output file), and where it came from.
     #[serde(skip)]
     pub source_text: String,

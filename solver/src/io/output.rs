@@ -20,7 +20,13 @@ pub fn open_series(dir: &Path, case: &Case, phases: &PhaseTable) -> Result<Write
         path: dir.to_path_buf(),
         source,
     })?;
-    let mut w = Writer::open_series(series_path(dir, case), WriterOptions::default())?;
+    open_series_at(&series_path(dir, case), case, phases)
+}
+
+/// Open (or create) a series file at `path` (a run's series or one piece of a parallel run's
+/// output) and set the file attributes.
+pub fn open_series_at(path: &Path, case: &Case, phases: &PhaseTable) -> Result<Writer, IoError> {
+    let mut w = Writer::open_series(path, WriterOptions::default())?;
     w.set_attr("case", case.name.as_str())?;
     w.set_attr("dimension", case.dimension as u64)?;
     w.set_attr("dx", case.dx)?;

@@ -104,7 +104,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             "left the domain",
             format!(
                 "box {:?}..{:?}, velocity {:?}",
-                self.grid.lo, self.grid.hi, self.parts.vel[i]
+                self.grid.domain.lo, self.grid.domain.hi, self.parts.vel[i]
             ),
         )
     }

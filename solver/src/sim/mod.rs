@@ -96,6 +96,8 @@ pub struct Simulation<const D: usize, K: Kernel<D>> {
     eta_pair: Vec<Real>,
     stencils: Stencils<D>,
     ws: Workspace<D>,
+    /// The MPI exchange when this is one rank of a parallel run ([`crate::parallel`]).
+    pub(crate) par: Option<crate::parallel::Exchange<D>>,
 }
 
 impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
@@ -130,6 +132,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             eta_pair,
             stencils: Stencils::default(),
             ws: Workspace::default(),
+            par: None,
         }
     }
 
@@ -172,7 +175,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             &self.integration.factors,
             self.kernel.h(),
             &self.phases,
-            self.max_speed(),
+            crate::parallel::global_max(&self.par, self.max_speed()),
             norm(&self.physics.body_acceleration),
             0.0,
         )
@@ -232,11 +235,13 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let ws = &mut self.ws;
         let parts = &mut self.parts;
         let t0 = self.timers.start();
+        crate::parallel::migrate(&mut self.par, parts, &mut self.grid, self.step);
         ws.compactor
             .compact(parts, &self.grid, self.switches.sorted, &mut ws.cells);
         self.timers.stop(TimerPhase::Compact, t0);
 
         let t0 = self.timers.start();
+        crate::parallel::add_halo(&mut self.par, parts, &self.grid, &mut ws.cells);
         add_periodic_ghosts(parts, &self.grid, &mut ws.cells);
         ws.cells.build(self.grid.cell_count());
         role_flags(parts, &self.phases, &mut ws.flags);
@@ -275,7 +280,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 parts.p[i] = p;
             }
         }
-        parts.update_ghosts();
+        crate::parallel::update_ghosts(&mut self.par, parts);
         self.timers.stop(TimerPhase::Density, t0);
 
         let t0 = self.timers.start();
@@ -296,7 +301,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             &mut parts.sigma,
             &mut ws.wall_sums,
         );
-        parts.update_ghosts();
+        crate::parallel::update_ghosts(&mut self.par, parts);
         self.timers.stop(TimerPhase::Walls, t0);
 
         let t0 = self.timers.start();

@@ -1,0 +1,288 @@
+//! The MPI layer of the solver (DESIGN.md §4, issue 5): Cartesian domain decomposition
+//! ([`decomp`]), migration, halo and ghost refresh ([`exchange`]), parallel output pieces and
+//! their manifest ([`pieces`]) and the parallel run loop with restart on any rank count
+//! ([`run`]).
+//!
+//! A [`Simulation`] runs serially unless an [`Exchange`] is attached
+//! ([`Simulation::attach_exchange`]); the attached exchange makes its grid the search grid of
+//! the rank's sub-domain and hooks four calls into the step:
+//! 1. before the compaction: [`migrate`] — particles that left the sub-domain go to their
+//!    owner (and, when the imbalance exceeds `parallel.rebalance_threshold`, the cuts move);
+//! 2. after the compaction: [`add_halo`] — ghost copies from the neighbours (shifted across
+//!    split periodic axes) appended to the ghost region before the local periodic images, so the
+//!    pair loop is unchanged;
+//! 3. at each ghost refresh: [`update_ghosts`] — σ, ρ, p, v of remote ghosts by message, then
+//!    the local images;
+//! 4. in the Δt: [`global_max`] of the fastest speed, so every rank takes the same Δt.
+//!
+//! Periodic axes that are not split keep the serial local images (`halo.rs`). A rank that fails
+//! stops the job with `MPI_Abort` after printing its message (`sph-solve`'s `main`), so a
+//! failure never hangs the other ranks in a collective.
+//!
+//! Fields a future physics module adds to [`Particles`] must be carried by [`exchange`]'s
+//! migration and halo records as they are by the compaction.
+
+pub mod decomp;
+pub mod exchange;
+pub mod pieces;
+pub mod run;
+pub mod spec;
+
+pub use decomp::{choose_process_grid, Decomposition};
+pub use spec::{OutputSplit, ParallelSpec};
+
+use crate::cells::CellList;
+use crate::grid::Grid;
+use crate::kernel::Kernel;
+use crate::math::Real;
+use crate::particles::Particles;
+use crate::sim::Simulation;
+use exchange::Buffers;
+use mpi::collective::SystemOperation;
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::*;
+use std::cell::Cell;
+
+/// A decomposition that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum DecompositionError {
+    #[error("case file {case}: {problem}")]
+    Grid { case: String, problem: String },
+}
+
+/// One rank's share of the parallel machinery: communicator, decomposition, buffers, timing.
+pub struct Exchange<const D: usize> {
+    world: SimpleCommunicator,
+    rank: usize,
+    pub decomp: Decomposition<D>,
+    domain: Grid<D>,
+    cutoff: Real,
+    threshold: Real,
+    interval: u64,
+    last_rebalance: u64,
+    buffers: Buffers,
+    hist: [Vec<u64>; D],
+    /// Seconds spent in MPI calls of the step (messages and the waiting they include).
+    pub comm_seconds: Cell<f64>,
+    /// Re-balancing log lines not yet printed.
+    pub events: Vec<String>,
+}
+
+impl<const D: usize> std::fmt::Debug for Exchange<D> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Exchange")
+            .field("rank", &self.rank)
+            .field("decomp", &self.decomp)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<const D: usize> Exchange<D> {
+    /// The exchange of `world` for a domain `domain` (the serial grid of the case), with cuts
+    /// balanced over the particles the ranks hold now (`parts`, any distribution).
+    pub fn new(
+        world: SimpleCommunicator,
+        domain: &Grid<D>,
+        cutoff: Real,
+        spec: &ParallelSpec,
+        case_name: &str,
+        parts: &Particles<D>,
+        step: u64,
+    ) -> Result<Self, DecompositionError> {
+        let size = world.size() as usize;
+        let length = domain.domain.length;
+        let err = |problem: String| DecompositionError::Grid {
+            case: case_name.to_string(),
+            problem,
+        };
+        let dims: [usize; D] = match &spec.process_grid {
+            Some(g) => {
+                if g.len() != D || g.iter().product::<usize>() != size {
+                    return Err(err(format!(
+                        "parallel.process_grid {g:?} needs {D} entries whose product is the rank count {size}"
+                    )));
+                }
+                std::array::from_fn(|d| g[d])
+            }
+            None => choose_process_grid(size, &length, cutoff).ok_or_else(|| {
+                err(format!(
+                    "{size} ranks cannot split the domain {length:?} into sub-domains at least one cut-off ({cutoff}) wide"
+                ))
+            })?,
+        };
+        for d in 0..D {
+            if length[d] / (dims[d] as Real) < cutoff {
+                return Err(err(format!(
+                    "parallel.process_grid: {} ranks along axis {d} make sub-domains narrower than the cut-off {cutoff}",
+                    dims[d]
+                )));
+            }
+        }
+        let mut ex = Exchange {
+            rank: world.rank() as usize,
+            world,
+            decomp: Decomposition::uniform(dims, &domain.domain.lo, &domain.domain.hi),
+            domain: domain.clone(),
+            cutoff,
+            threshold: spec.rebalance_threshold,
+            interval: spec.rebalance_interval,
+            last_rebalance: step,
+            buffers: Buffers::default(),
+            hist: std::array::from_fn(|_| Vec::new()),
+            comm_seconds: Cell::new(0.0),
+            events: Vec::new(),
+        };
+        ex.decomp = ex.balanced(parts);
+        Ok(ex)
+    }
+
+    pub fn rank(&self) -> usize {
+        self.rank
+    }
+
+    pub fn world(&self) -> &SimpleCommunicator {
+        &self.world
+    }
+
+    fn add_time(&self, s: f64) {
+        self.comm_seconds.set(self.comm_seconds.get() + s);
+    }
+
+    /// Cuts balancing the particle counts of all ranks (a collective call).
+    fn balanced(&mut self, parts: &Particles<D>) -> Decomposition<D> {
+        let (lo, hi) = (self.domain.domain.lo, self.domain.domain.hi);
+        let bins = Decomposition::<D>::bins(&lo, &hi, self.cutoff);
+        Decomposition::histogram(&parts.pos[..parts.n_real], &lo, &hi, &bins, &mut self.hist);
+        let t0 = std::time::Instant::now();
+        let global: [Vec<u64>; D] = std::array::from_fn(|d| {
+            let mut g = vec![0u64; bins[d]];
+            self.world
+                .all_reduce_into(&self.hist[d][..], &mut g[..], SystemOperation::sum());
+            g
+        });
+        self.add_time(t0.elapsed().as_secs_f64());
+        Decomposition::balanced(self.decomp.dims, &lo, &hi, &global, self.cutoff)
+    }
+
+    /// The search grid of this rank's sub-domain.
+    pub fn local_grid(&self) -> Grid<D> {
+        let (lo, hi) = self.decomp.sub_box(self.rank);
+        let imaged = std::array::from_fn(|d| self.domain.periodic[d] && self.decomp.dims[d] == 1);
+        self.domain.sub_grid(lo, hi, imaged, self.cutoff)
+    }
+
+    /// Owned-particle counts of all ranks (a collective call).
+    pub fn counts(&self, n: usize) -> Vec<u64> {
+        let mut all = vec![0u64; self.decomp.size()];
+        self.world.all_gather_into(&(n as u64), &mut all[..]);
+        all
+    }
+
+    /// Sum over ranks (a collective call).
+    pub fn sum(&self, v: Real) -> Real {
+        let mut out = 0.0;
+        self.world
+            .all_reduce_into(&v, &mut out, SystemOperation::sum());
+        out
+    }
+}
+
+impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
+    /// Run this simulation as one rank of `exchange`: the grid becomes the search grid of the
+    /// rank's sub-domain; particles move to their owners at the next force update.
+    pub fn attach_exchange(&mut self, exchange: Exchange<D>) {
+        self.grid = exchange.local_grid();
+        self.par = Some(exchange);
+    }
+}
+
+/// Hook 1: migration (and re-balancing) before the compaction.
+pub(crate) fn migrate<const D: usize>(
+    par: &mut Option<Exchange<D>>,
+    parts: &mut Particles<D>,
+    grid: &mut Grid<D>,
+    step: u64,
+) {
+    let Some(ex) = par else {
+        return;
+    };
+    let s = exchange::migrate(&ex.world, &ex.decomp, ex.rank, parts, &mut ex.buffers);
+    ex.add_time(s);
+    if step < ex.last_rebalance + ex.interval {
+        return;
+    }
+    let t0 = std::time::Instant::now();
+    let before = Decomposition::<D>::imbalance(&ex.counts(parts.n_real));
+    ex.add_time(t0.elapsed().as_secs_f64());
+    if before <= ex.threshold {
+        return;
+    }
+    ex.last_rebalance = step;
+    let new = ex.balanced(parts);
+    if new == ex.decomp {
+        return;
+    }
+    ex.decomp = new;
+    let s = exchange::migrate(&ex.world, &ex.decomp, ex.rank, parts, &mut ex.buffers);
+    ex.add_time(s);
+    *grid = ex.local_grid();
+    let t0 = std::time::Instant::now();
+    let after = Decomposition::<D>::imbalance(&ex.counts(parts.n_real));
+    ex.add_time(t0.elapsed().as_secs_f64());
+    ex.events.push(format!(
+        "step {step}: re-balanced, particle imbalance (max/mean - 1) {:.1}% -> {:.1}%, cuts {:?}",
+        100.0 * before,
+        100.0 * after,
+        ex.decomp.cuts
+    ));
+}
+
+/// Hook 2: remote ghosts after the compaction (before the local periodic images).
+pub(crate) fn add_halo<const D: usize>(
+    par: &mut Option<Exchange<D>>,
+    parts: &mut Particles<D>,
+    grid: &Grid<D>,
+    cells: &mut CellList,
+) {
+    let Some(ex) = par else {
+        return;
+    };
+    let s = exchange::halo(
+        &ex.world,
+        &ex.decomp,
+        ex.rank,
+        &ex.domain.domain.length,
+        &ex.domain.domain.periodic,
+        ex.cutoff,
+        parts,
+        grid,
+        cells,
+        &mut ex.buffers,
+    );
+    ex.add_time(s);
+}
+
+/// Hook 3: refresh of the ghosts' σ, ρ, p, v (remote by message, then local images).
+pub(crate) fn update_ghosts<const D: usize>(
+    par: &mut Option<Exchange<D>>,
+    parts: &mut Particles<D>,
+) {
+    if let Some(ex) = par {
+        let s = exchange::refresh(&ex.world, parts, &mut ex.buffers);
+        ex.add_time(s);
+    }
+    parts.update_ghosts();
+}
+
+/// Hook 4: the maximum over all ranks.
+pub(crate) fn global_max<const D: usize>(par: &Option<Exchange<D>>, v: Real) -> Real {
+    let Some(ex) = par else {
+        return v;
+    };
+    let t0 = std::time::Instant::now();
+    let mut out = 0.0;
+    ex.world
+        .all_reduce_into(&v, &mut out, SystemOperation::max());
+    ex.add_time(t0.elapsed().as_secs_f64());
+    out
+}
