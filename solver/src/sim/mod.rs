@@ -217,7 +217,8 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         self.step += 1;
         self.update_forces()?;
         let t0 = self.timers.start();
-        for i in 0..n {
+        // Migration may have changed the owned particles.
+        for i in 0..self.parts.n_real {
             if self.phases.get(self.parts.phase[i]).is_fluid() {
                 let a = self.parts.acc[i];
                 let v = &mut self.parts.vel[i];
