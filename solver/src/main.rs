@@ -50,6 +50,23 @@ enum Command {
         #[arg(long, requires = "restart")]
         from_step: Option<u64>,
     },
+    /// Extrude a 2D output step into a 3D slab periodic in z (layers dx apart, fresh ids).
+    Extrude {
+        /// The 2D series.
+        input: PathBuf,
+        /// Output step index to extrude.
+        #[arg(long)]
+        step: u64,
+        /// Slab depth (a multiple of the case's dx).
+        #[arg(long)]
+        depth: f64,
+        /// The 3D file to write (one step, index 0).
+        #[arg(long)]
+        out: PathBuf,
+        /// Particles per streamed chunk.
+        #[arg(long, default_value_t = 65536)]
+        chunk: usize,
+    },
     /// Time the solver on periodic boxes (default configuration and each switch off).
     Bench {
         /// Smaller boxes and fewer steps (a smoke run, not the reference figures).
@@ -81,10 +98,11 @@ fn main() {
     };
     let world = universe.world();
     if let Err(e) = real_main(cli, &world) {
-        eprintln!("sph-solve: error (rank {}): {e:#}", world.rank());
         if world.size() > 1 {
+            eprintln!("sph-solve: error (rank {}): {e:#}", world.rank());
             world.abort(1);
         }
+        eprintln!("sph-solve: error: {e:#}");
         drop(universe);
         std::process::exit(1);
     }
@@ -172,6 +190,24 @@ fn real_main(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<()> 
                     summary.series.display()
                 );
             }
+        }
+        Command::Extrude {
+            input,
+            step,
+            depth,
+            out,
+            chunk,
+        } => {
+            let e = sph_solver::io::extrude::extrude(&input, step, depth, &out, chunk)
+                .with_context(|| format!("extrusion of {} failed", input.display()))?;
+            println!(
+                "wrote {}: {} particles × {} layers, mass {:.12e} (2D {:.12e} per unit depth)",
+                out.display(),
+                e.particles_2d,
+                e.layers,
+                e.mass_3d,
+                e.mass_2d
+            );
         }
         Command::Bench { quick } => sph_solver::bench::run_benchmarks(quick)?,
         Command::Validate { out, quick } => sph_solver::validation::run_all(&out, quick)?,

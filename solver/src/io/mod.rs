@@ -1,5 +1,7 @@
-//! Output and restart through `sph-h5part` (DESIGN.md §2 layout and attributes).
+//! Output and restart through `sph-h5part` (DESIGN.md §2 layout and attributes), and the 2D → 3D
+//! extrusion of a state ([`extrude`]).
 
+pub mod extrude;
 pub mod fields;
 pub mod output;
 pub mod restart;
