@@ -72,6 +72,21 @@ enum Command {
         /// Smaller boxes and fewer steps (a smoke run, not the reference figures).
         #[arg(long)]
         quick: bool,
+        /// Time the 2D box on the ranks of this job (run under mpirun) and print one line.
+        #[arg(long, conflicts_with = "mpi_scaling")]
+        mpi: bool,
+        /// Strong (1, 2 ranks) and weak (1, 2, 4, 8 ranks) scaling: spawns mpirun.
+        #[arg(long)]
+        mpi_scaling: bool,
+        /// Particles per side of the 2D box (--mpi, --mpi-scaling strong series).
+        #[arg(long, default_value_t = 512)]
+        side: usize,
+        /// Particles per side per rank of the weak-scaling series.
+        #[arg(long, default_value_t = 256)]
+        weak_side: usize,
+        /// Timed steps (--mpi, --mpi-scaling).
+        #[arg(long, default_value_t = 20)]
+        steps: u64,
     },
     /// Run every validation case at full resolution and write the report and plots.
     Validate {
@@ -209,7 +224,28 @@ fn real_main(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<()> 
                 e.mass_2d
             );
         }
-        Command::Bench { quick } => sph_solver::bench::run_benchmarks(quick)?,
+        Command::Bench {
+            quick,
+            mpi,
+            mpi_scaling,
+            side,
+            weak_side,
+            steps,
+        } => {
+            if mpi {
+                let f = sph_solver::parallel::bench::bench_job(world, side, steps)
+                    .map_err(|e| anyhow::anyhow!("{e}"))?;
+                if root {
+                    println!("{f}");
+                }
+            } else if mpi_scaling {
+                let exe = std::env::current_exe().context("locating sph-solve")?;
+                sph_solver::parallel::bench::scaling(&exe, side, weak_side, steps)
+                    .map_err(|e| anyhow::anyhow!("{e}"))?;
+            } else {
+                sph_solver::bench::run_benchmarks(quick)?
+            }
+        }
         Command::Validate { out, quick } => sph_solver::validation::run_all(&out, quick)?,
     }
     Ok(())
