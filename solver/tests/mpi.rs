@@ -122,7 +122,7 @@ fn pieces(dir: &Path) -> Vec<PathBuf> {
     }
 }
 
-const FIELDS: [&str; 7] = ["x", "y", "vx", "vy", "rho", "p", "m"];
+const FIELDS: [&str; 9] = ["x", "y", "z", "vx", "vy", "vz", "rho", "p", "m"];
 
 /// Output step `index` of all pieces, sorted by id: (ids, phase, fields), plus (time, step).
 struct State {
@@ -175,8 +175,8 @@ fn assert_same(a: &State, b: &State, what: &str) {
     );
     // Vector components share one scale (the largest magnitude of any component).
     let group = |k: usize| match k {
-        0 | 1 => 0..2,
-        2 | 3 => 2..4,
+        0..=2 => 0..3,
+        3..=5 => 3..6,
         _ => k..k + 1,
     };
     for (k, name) in FIELDS.iter().enumerate() {
@@ -257,7 +257,7 @@ fn same_on_1_2_4(name: &str, case_text: impl Fn(&str) -> String, expect_migratio
     );
     let serial = state(&out(1), 1);
     assert_eq!(serial.step, 20);
-    assert!(serial.fields[2].iter().any(|&v| v != 0.0), "the flow moves");
+    assert!(serial.fields[3].iter().any(|&v| v != 0.0), "the flow moves");
     for n in [2, 4] {
         assert_same(&serial, &state(&out(n), 1), &format!("{name} on {n} ranks"));
     }
@@ -271,6 +271,45 @@ fn dam_break_is_the_same_on_1_2_4_ranks() {
 #[test]
 fn periodic_box_is_the_same_on_1_2_4_ranks() {
     same_on_1_2_4("periodic box", periodic_box, true);
+}
+
+/// The 3D benchmark box (periodic on all axes, random velocities) at 16³ particles split
+/// 2 × 2 × 2: faces, edges and corners all cross ranks and periodic faces.
+#[test]
+fn periodic_3d_box_is_the_same_on_8_ranks() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../samples/periodic-box-3d.toml"
+    ))
+    .unwrap()
+    .replace("dx = 0.03125", "dx = 0.0625");
+    assert!(text.contains("dx = 0.0625"));
+    let text = format!("{text}\n[parallel]\nprocess_grid = [2, 2, 2]\noutput = \"per-rank\"\n");
+    let dir = tempfile::tempdir().unwrap();
+    let case = write(dir.path(), "box3.toml", &text);
+    let out = |n: usize| dir.path().join(format!("n{n}"));
+    for n in [1, 8] {
+        run_ok(
+            n,
+            &[
+                "run",
+                case.to_str().unwrap(),
+                "--out",
+                out(n).to_str().unwrap(),
+                "--steps",
+                "20",
+            ],
+        );
+    }
+    assert_eq!(pieces(&out(8)).len(), 8);
+    let last = |n: usize| {
+        let r = Reader::open(&pieces(&out(n))[0]).unwrap();
+        *r.steps().unwrap().last().unwrap()
+    };
+    assert_eq!(last(1), last(8));
+    let (a, b) = (state(&out(1), last(1)), state(&out(8), last(8)));
+    assert_eq!(a.step, 20);
+    assert_same(&a, &b, "3D periodic box on 8 ranks");
 }
 
 /// A liquid slab drifting through an empty periodic box: with a zero threshold the ranks
