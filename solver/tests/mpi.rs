@@ -411,6 +411,34 @@ fn restart_on_another_rank_count_continues() {
         let s = state(&dir.path().join(d), 2);
         assert_same(&whole, &s, &format!("restart {d}"));
     }
+    // A step missing from the manifest (a piece was not complete) is refused.
+    let manifest = dir.path().join("first").join("db.pieces.toml");
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    assert!(text.contains("complete_steps = [0, 1]"), "{text}");
+    std::fs::write(
+        &manifest,
+        text.replace("complete_steps = [0, 1]", "complete_steps = [0]"),
+    )
+    .unwrap();
+    let (out, _) = mpirun(
+        2,
+        &[
+            "run",
+            "--restart",
+            &p("first"),
+            "--from-step",
+            "1",
+            "--out",
+            &p("x"),
+            "--steps",
+            "1",
+        ],
+        Duration::from_secs(60),
+    );
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("not complete in all pieces"), "{err}");
+    std::fs::write(&manifest, text).unwrap();
     // In place on the wrong rank count: refused with the reason, nothing hangs.
     let (out, _) = mpirun(
         4,

@@ -51,13 +51,16 @@ fn displs(counts: &[Count], out: &mut Vec<Count>) {
 }
 
 /// All-to-all of `f64` records: `b.send` split by `b.send_counts` (elements) → `b.recv`,
-/// `b.recv_counts`. Returns the seconds spent.
-fn all_to_all(world: &SimpleCommunicator, b: &mut Buffers) -> f64 {
+/// `b.recv_counts`; the counts are exchanged first unless `counts_known` (then `b.recv_counts`
+/// must hold them). Returns the seconds spent.
+fn all_to_all(world: &SimpleCommunicator, b: &mut Buffers, counts_known: bool) -> f64 {
     let t0 = Instant::now();
-    let size = b.send_counts.len();
-    b.recv_counts.clear();
-    b.recv_counts.resize(size, 0);
-    world.all_to_all_into(&b.send_counts[..], &mut b.recv_counts[..]);
+    if !counts_known {
+        let size = b.send_counts.len();
+        b.recv_counts.clear();
+        b.recv_counts.resize(size, 0);
+        world.all_to_all_into(&b.send_counts[..], &mut b.recv_counts[..]);
+    }
     displs(&b.send_counts, &mut b.send_displs);
     displs(&b.recv_counts, &mut b.recv_displs);
     let total: Count = b.recv_counts.iter().sum();
@@ -123,7 +126,7 @@ pub(crate) fn migrate<const D: usize>(
     parts.n_real = keep;
     parts.truncate_ghosts();
     flatten(b);
-    let seconds = all_to_all(world, b);
+    let seconds = all_to_all(world, b, false);
     let rec = 3 * D + 3;
     for r in b.recv.chunks_exact(rec) {
         let v = |k: usize| -> Vector<D> { std::array::from_fn(|d| r[k * D + d]) };
@@ -238,7 +241,7 @@ pub(crate) fn halo<const D: usize>(
         b.halo_send.push(list.len() as Count);
     }
     flatten(b);
-    let seconds = all_to_all(world, b);
+    let seconds = all_to_all(world, b, false);
     let rec = 2 * D + 3;
     b.halo_recv.clear();
     b.halo_recv
@@ -284,7 +287,10 @@ pub(crate) fn refresh<const D: usize>(
     b.send_counts.clear();
     b.send_counts
         .extend(b.halo_send.iter().map(|&c| c * rec as Count));
-    let seconds = all_to_all(world, b);
+    b.recv_counts.clear();
+    b.recv_counts
+        .extend(b.halo_recv.iter().map(|&c| c * rec as Count));
+    let seconds = all_to_all(world, b, true);
     let base = parts.n_real;
     for (k, r) in b.recv.chunks_exact(rec).enumerate() {
         let g = base + k;

@@ -109,6 +109,8 @@ pub struct PieceWriter {
     node: Option<SimpleCommunicator>,
     /// Rank 0: the manifest and where it lives.
     manifest: Option<(PathBuf, Manifest)>,
+    /// The last written step, not yet confirmed complete in all pieces.
+    pending: Option<u64>,
 }
 
 /// Per-particle record sent to the node writer: pos, vel, acc (D each), mass, rho, p, phase, id.
@@ -185,6 +187,7 @@ impl PieceWriter {
             role,
             node,
             manifest,
+            pending: None,
         })
     }
 
@@ -243,7 +246,19 @@ impl PieceWriter {
             }
             (Role::Sender, None) => unreachable!("per-rank output makes every rank a writer"),
         }
-        // Every piece has committed the step once all ranks pass this reduction.
+        // The previous step is complete everywhere once all ranks meet here; this step is
+        // confirmed at the next write (or at the end), so the ranks do not wait for the
+        // writers now.
+        self.confirm(world)?;
+        self.pending = Some(index);
+        Ok(())
+    }
+
+    /// Record the pending step in the manifest once every piece has it (a collective call).
+    fn confirm(&mut self, world: &SimpleCommunicator) -> Result<(), IoError> {
+        let Some(index) = self.pending.take() else {
+            return Ok(());
+        };
         let mut all = 0u64;
         world.all_reduce_into(&1u64, &mut all, mpi::collective::SystemOperation::sum());
         if let Some((path, m)) = &mut self.manifest {
@@ -254,12 +269,12 @@ impl PieceWriter {
         Ok(())
     }
 
-    /// Close the pieces.
-    pub fn finish(self) -> Result<(), IoError> {
-        if let Role::Writer(w) = self.role {
+    /// Close the pieces and confirm the last step (a collective call).
+    pub fn finish(mut self, world: &SimpleCommunicator) -> Result<(), IoError> {
+        if let Role::Writer(w) = std::mem::replace(&mut self.role, Role::Sender) {
             w.finish()?;
         }
-        Ok(())
+        self.confirm(world)
     }
 }
 

@@ -290,7 +290,7 @@ fn run_typed<const D: usize, K: Kernel<D>>(
             outputs.push(report);
         }
     }
-    writer.finish()?;
+    writer.finish(world)?;
     Ok(RunSummary {
         series,
         outputs,
