@@ -125,6 +125,14 @@ fn main() {
 
 fn real_main(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<()> {
     let root = world.rank() == 0;
+    // Commands other than `run` and `bench --mpi` are serial: under mpirun, rank 0 does them.
+    let parallel = matches!(
+        cli.command,
+        Command::Run { .. } | Command::Bench { mpi: true, .. }
+    );
+    if !parallel && !root {
+        return Ok(());
+    }
     match cli.command {
         Command::Init { case, out } => {
             let case = load(&case)?;

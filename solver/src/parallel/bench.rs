@@ -134,7 +134,17 @@ pub fn spawn_job(
     side: usize,
     steps: u64,
 ) -> Result<JobFigures, Box<dyn std::error::Error>> {
-    let out = Command::new("mpirun")
+    let mut cmd = Command::new("mpirun");
+    // This process is an MPI singleton: its OpenMPI/PMIx variables must not leak into the job.
+    for (key, _) in std::env::vars() {
+        if ["OMPI_", "PMIX_", "OPAL_", "ORTE_"]
+            .iter()
+            .any(|p| key.starts_with(p))
+        {
+            cmd.env_remove(key);
+        }
+    }
+    let out = cmd
         .args(["-n", &ranks.to_string(), "--oversubscribe"])
         .arg(exe)
         .args([
