@@ -176,7 +176,7 @@ pub fn choose_process_grid<const D: usize>(
     ) {
         if axis == D - 1 {
             dims[axis] = left;
-            if (0..D).any(|d| length[d] / (dims[d] as Real) < cutoff) {
+            if (0..D).any(|d| length[d] / (dims[d] as Real) < cutoff * (1.0 + 1e-9)) {
                 return;
             }
             let sub: Vector<D> = std::array::from_fn(|d| length[d] / dims[d] as Real);

@@ -112,7 +112,7 @@ impl<const D: usize> Exchange<D> {
             })?,
         };
         for d in 0..D {
-            if length[d] / (dims[d] as Real) < cutoff {
+            if length[d] / (dims[d] as Real) < cutoff * (1.0 + 1e-9) {
                 return Err(err(format!(
                     "parallel.process_grid: {} ranks along axis {d} make sub-domains narrower than the cut-off {cutoff}",
                     dims[d]
@@ -162,7 +162,9 @@ impl<const D: usize> Exchange<D> {
             g
         });
         self.add_time(t0.elapsed().as_secs_f64());
-        Decomposition::balanced(self.decomp.dims, &lo, &hi, &global, self.cutoff)
+        // A hair above the cut-off, so the local grid's floor(width / cut-off) is never 0.
+        let min_width = self.cutoff * (1.0 + 1e-9);
+        Decomposition::balanced(self.decomp.dims, &lo, &hi, &global, min_width)
     }
 
     /// The search grid of this rank's sub-domain.
