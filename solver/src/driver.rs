@@ -135,6 +135,10 @@ pub fn simulation_from_case<const D: usize, K: Kernel<D>>(
         min_pressure: case.physics.min_pressure,
         wall_volume: 1.0 / crate::case::lattice_sigma::<D>(case),
         gradient_scale: 1.0 / crate::kernel::lattice_gradient_moment::<D, K>(&kernel, case.dx),
+        shifting: crate::physics::shifting::Shifting {
+            coefficient: case.physics.shifting,
+            surface_ratio: case.physics.shifting_surface_ratio,
+        },
     };
     let factors = TimeStepFactors {
         cfl: case.time.cfl,

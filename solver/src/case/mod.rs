@@ -22,6 +22,10 @@
 //!   dissipation wall-bounded, nearly inviscid cases need against acoustic noise that the
 //!   generalized wall condition feeds (a closed tank at rest otherwise gains kinetic energy).
 //! - `time.dt_floor` defaults to 10⁻³ × the acoustic Δt of the case at rest.
+//! - `physics.shifting = C` turns on the particle shifting of [`crate::physics::shifting`] with
+//!   the transport pressure C ρ₀ c² (0, the default, leaves it off; 1 is Adami et al.'s
+//!   strength); particles whose number density is below `physics.shifting_surface_ratio`
+//!   (default 0.95) of the lattice's mark a free surface, near which nothing is shifted.
 
 // `!(x > 0.0)` is deliberate in value checks: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -105,7 +109,7 @@ pub struct DomainSpec {
     pub lattice_origin: Vec<Real>,
 }
 
-#[derive(Clone, Debug, Default, Deserialize)]
+#[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PhysicsSpec {
     #[serde(default)]
@@ -122,6 +126,31 @@ pub struct PhysicsSpec {
     #[serde(default)]
     pub artificial_viscosity: Real,
     pub reference_velocity: Option<Real>,
+    /// Particle-shifting coefficient C (0: off).
+    #[serde(default)]
+    pub shifting: Real,
+    #[serde(default = "d095")]
+    pub shifting_surface_ratio: Real,
+}
+
+fn d095() -> Real {
+    0.95
+}
+
+impl Default for PhysicsSpec {
+    fn default() -> Self {
+        PhysicsSpec {
+            gravity: Vec::new(),
+            body_force: Vec::new(),
+            background_pressure: 0.0,
+            min_pressure: None,
+            gravity_ramp_time: 0.0,
+            artificial_viscosity: 0.0,
+            reference_velocity: None,
+            shifting: 0.0,
+            shifting_surface_ratio: d095(),
+        }
+    }
 }
 
 fn d025() -> Real {
@@ -387,6 +416,14 @@ impl Case {
         }
         if !(self.physics.artificial_viscosity >= 0.0 && self.physics.artificial_viscosity < 10.0) {
             return Err(self.invalid("physics.artificial_viscosity", "must lie in [0, 10)"));
+        }
+        if !(self.physics.shifting >= 0.0 && self.physics.shifting <= 10.0) {
+            return Err(self.invalid("physics.shifting", "must lie in [0, 10]"));
+        }
+        if !(self.physics.shifting_surface_ratio > 0.0
+            && self.physics.shifting_surface_ratio <= 1.0)
+        {
+            return Err(self.invalid("physics.shifting_surface_ratio", "must lie in (0, 1]"));
         }
         if !(self.physics.gravity_ramp_time >= 0.0) {
             return Err(self.invalid("physics.gravity_ramp_time", "must be ≥ 0"));

@@ -38,6 +38,17 @@ impl Tait {
         };
         self.p0 * (pw - 1.0) + background
     }
+
+    /// ρ/ρ₀ of pressure `p`: the inverse of [`Tait::pressure`]. A tension beyond what the
+    /// equation of state can represent gives a vanishing (not negative) ratio.
+    #[inline(always)]
+    pub fn density_ratio(&self, p: Real, background: Real) -> Real {
+        let base = ((p - background) / self.p0 + 1.0).max(Real::MIN_POSITIVE);
+        match self.gamma_int {
+            Some(1) => base,
+            _ => base.powf(1.0 / self.gamma),
+        }
+    }
 }
 
 /// The Tait constants of every phase slot (unused and wall slots get harmless zeros).

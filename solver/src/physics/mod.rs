@@ -1,10 +1,12 @@
 //! The physics passes of a step (DESIGN.md §3), each a loop over the pair lists or the particles:
 //! number density ([`density`]), equation of state ([`eos`]), the generalized wall boundary
-//! condition ([`walls`]), momentum ([`forces`]) and the time-step limits ([`timestep`]).
+//! condition ([`walls`]), momentum ([`forces`]), the particle shifting that keeps the
+//! distribution regular ([`shifting`]) and the time-step limits ([`timestep`]).
 
 pub mod density;
 pub mod eos;
 pub mod forces;
+pub mod shifting;
 pub mod timestep;
 pub mod walls;
 
@@ -26,6 +28,8 @@ pub struct PhysicsParams<const D: usize> {
     pub wall_volume: Real,
     /// 1 / M of [`crate::kernel::lattice_gradient_moment`]: the kernel-gradient normalization.
     pub gradient_scale: Real,
+    /// Particle shifting (coefficient 0: off).
+    pub shifting: shifting::Shifting,
 }
 
 impl<const D: usize> PhysicsParams<D> {

@@ -3,12 +3,17 @@
 //! For wall particle w with fluid neighbours f:
 //! p_w = (Σ_f p_f W_wf + (g − a_w)·Σ_f ρ_f r_wf W_wf) / Σ_f W_wf (a_w = 0, the walls are fixed),
 //! and the no-slip viscous term sees the mirrored velocity ṽ_w = 2 v_w − Σ_f v_f W_wf / Σ_f W_wf.
-//! The wall volume is that of a lattice particle (σ_w = σ_lattice), independent of the fluid phase, so
-//! several fluid phases can touch the same wall.
+//! The wall density follows from p_w through the equation of state of the fluid that dominates the
+//! wall's neighbourhood (largest Σ W_wf; Adami et al. eq. 28), and the wall's number density is
+//! the lattice one scaled by ρ_w/ρ₀: a wall under a compressed fluid is as compressed as that
+//! fluid, so the momentum term p_w/σ_w² balances the fluid's own. Taking σ_w = σ_lattice instead
+//! leaves the wall layer 0.5 % too dilute under 1 m of water at c = 44 m/s, and the resulting
+//! force imbalance seeds a slowly growing rearrangement of the bottom layers.
 
 use crate::kernel::Kernel;
 use crate::math::{dot, norm2, sub, Real, Vector};
 use crate::pairs::PairList;
+use crate::physics::eos::Tait;
 
 /// Scratch sums of the wall pass, kept between steps.
 #[derive(Clone, Debug, Default)]
@@ -17,6 +22,8 @@ pub struct WallSums<const D: usize> {
     pressure: Vec<Real>,
     head: Vec<Vector<D>>,
     velocity: Vec<Vector<D>>,
+    /// Per wall particle and fluid phase slot, Σ_f W_wf (row length = number of phase slots).
+    phase_weight: Vec<Real>,
 }
 
 /// Set p, σ, ρ and the mirrored velocity of every owned wall particle in `walls` (indices of
@@ -29,8 +36,9 @@ pub fn wall_boundary<const D: usize, K: Kernel<D>>(
     background: Real,
     min_pressure: Option<Real>,
     wall_volume: Real,
+    tait: &[Tait],
     pos: &[Vector<D>],
-    mass: &[Real],
+    phase: &[u8],
     vel: &mut [Vector<D>],
     rho: &mut [Real],
     p: &mut [Real],
@@ -46,11 +54,15 @@ pub fn wall_boundary<const D: usize, K: Kernel<D>>(
     sums.head.resize(n, [0.0; D]);
     sums.velocity.clear();
     sums.velocity.resize(n, [0.0; D]);
+    let np = tait.len();
+    sums.phase_weight.clear();
+    sums.phase_weight.resize(n * np, 0.0);
     for &[w, f] in &pairs.wall {
         let (w, f) = (w as usize, f as usize);
         let r = sub(&pos[w], &pos[f]);
         let wt = kernel.w(norm2(&r).sqrt());
         sums.weight[w] += wt;
+        sums.phase_weight[w * np + phase[f] as usize] += wt;
         sums.pressure[w] += p[f] * wt;
         let rw = rho[f] * wt;
         for d in 0..D {
@@ -58,7 +70,7 @@ pub fn wall_boundary<const D: usize, K: Kernel<D>>(
             sums.velocity[w][d] += vel[f][d] * wt;
         }
     }
-    let sigma_w = 1.0 / wall_volume;
+    let sigma_lattice = 1.0 / wall_volume;
     for &w in walls {
         let w = w as usize;
         let s = sums.weight[w];
@@ -69,12 +81,34 @@ pub fn wall_boundary<const D: usize, K: Kernel<D>>(
         } else {
             (background, [0.0; D])
         };
-        p[w] = match min_pressure {
+        let pw = match min_pressure {
             Some(m) => pw.max(m),
             None => pw,
         };
+        p[w] = pw;
         vel[w] = vw;
-        sigma[w] = sigma_w;
-        rho[w] = mass[w] * sigma_w;
+        let weights = &sums.phase_weight[w * np..(w + 1) * np];
+        let (rho_w, ratio) = match dominant_phase(weights) {
+            Some(ph) => {
+                let ratio = tait[ph].density_ratio(pw, background);
+                (ratio / tait[ph].inv_rho0, ratio)
+            }
+            None => (0.0, 1.0),
+        };
+        sigma[w] = sigma_lattice * ratio;
+        rho[w] = rho_w;
     }
+}
+
+/// The phase slot with the largest summed kernel weight (ties: the lowest slot), if any.
+fn dominant_phase(weights: &[Real]) -> Option<usize> {
+    let mut best = None;
+    let mut top = 0.0;
+    for (k, &w) in weights.iter().enumerate() {
+        if w > top {
+            top = w;
+            best = Some(k);
+        }
+    }
+    best
 }

@@ -5,7 +5,8 @@
 //! 1. Δt from the current state; v += ½Δt a; x += Δt v (owned fluid only, walls are fixed);
 //! 2. wrap periodic axes, stop on particles that left the box;
 //! 3. compaction into cell order, periodic ghosts, cell list, pair lists;
-//! 4. σ, EOS, ghost refresh, wall boundary condition, ghost refresh, forces → a;
+//! 4. σ, EOS, ghost refresh, wall boundary condition, ghost refresh, forces → a, particle
+//!    shifting of the positions (when enabled; [`crate::physics::shifting`]);
 //! 5. v += ½Δt a.
 //!
 //! The state after a step is exactly (x, v, a, m, phase, id, t, step), all of which an output
@@ -29,6 +30,7 @@ use crate::particles::{Particles, PhaseTable};
 use crate::physics::density::number_density;
 use crate::physics::eos::{tait_table, Tait};
 use crate::physics::forces::{pair_forces, pair_viscosity_table, ForceFactors};
+use crate::physics::shifting::{consistency_sums, shift};
 use crate::physics::timestep::{time_step, Limit, TimeStepFactors};
 use crate::physics::walls::{wall_boundary, WallSums};
 use crate::physics::PhysicsParams;
@@ -77,6 +79,8 @@ struct Workspace<const D: usize> {
     walls: Vec<u32>,
     factors: ForceFactors,
     wall_sums: WallSums<D>,
+    shift_sums: Vec<Vector<D>>,
+    near_surface: Vec<bool>,
 }
 
 /// One rank's simulation state with kernel `K` in `D` dimensions.
@@ -136,7 +140,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
     /// Compute σ, p and the accelerations of the current positions (the start of a fresh run,
     /// and the fields of a restart state for output).
     pub fn initialize(&mut self) -> Result<(), BlowUp> {
-        self.update_forces()
+        self.update_forces(0.0)
     }
 
     /// Largest fluid speed.
@@ -212,7 +216,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         self.timers.stop(TimerPhase::Integrate, t0);
         self.time += dt;
         self.step += 1;
-        self.update_forces()?;
+        self.update_forces(dt)?;
         let t0 = self.timers.start();
         for i in 0..n {
             if self.phases.get(self.parts.phase[i]).is_fluid() {
@@ -227,8 +231,9 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         Ok(StepInfo { dt, limit })
     }
 
-    /// Steps 3–4 of the module doc: neighbours, density, pressure, walls, accelerations.
-    fn update_forces(&mut self) -> Result<(), BlowUp> {
+    /// Steps 3–4 of the module doc: neighbours, density, pressure, walls, accelerations, and
+    /// the shifting of a step of size `dt` (none for `dt = 0`).
+    fn update_forces(&mut self, dt: Real) -> Result<(), BlowUp> {
         let ws = &mut self.ws;
         let parts = &mut self.parts;
         let t0 = self.timers.start();
@@ -288,8 +293,9 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             pb,
             self.physics.min_pressure,
             self.physics.wall_volume,
+            &self.tait,
             &parts.pos,
-            &parts.mass,
+            &parts.phase,
             &mut parts.vel,
             &mut parts.rho,
             &mut parts.p,
@@ -329,9 +335,51 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             }
         }
         self.timers.stop(TimerPhase::Forces, t0);
-        match bad {
-            Some(i) => Err(self.diagnose_particle(i)),
-            None => Ok(()),
+        if let Some(i) = bad {
+            return Err(self.diagnose_particle(i));
+        }
+        if self.physics.shifting.coefficient > 0.0 && dt > 0.0 {
+            let t0 = self.timers.start();
+            self.shift_particles(dt);
+            self.timers.stop(TimerPhase::Shifting, t0);
+        }
+        Ok(())
+    }
+
+    /// Move the owned fluid particles by their shifts over a step `dt` (after the forces of the
+    /// same positions).
+    fn shift_particles(&mut self, dt: Real) {
+        let ws = &mut self.ws;
+        let parts = &mut self.parts;
+        consistency_sums(
+            &self.kernel,
+            &self.physics.shifting,
+            1.0 / self.physics.wall_volume,
+            &ws.pairs,
+            &parts.pos,
+            &parts.sigma,
+            &ws.factors.inv_sigma2,
+            self.physics.gradient_scale,
+            &mut ws.shift_sums,
+            &mut ws.near_surface,
+        );
+        for i in 0..parts.n_real {
+            if ws.flags[i] & OWNED_FLUID == 0 || ws.near_surface[i] {
+                continue;
+            }
+            let c = self.phases.get(parts.phase[i]).sound_speed;
+            let dr = shift(
+                &self.physics.shifting,
+                c,
+                dt,
+                parts.sigma[i],
+                &ws.shift_sums[i],
+            );
+            let x = &mut parts.pos[i];
+            for d in 0..D {
+                x[d] += dr[d];
+            }
+            self.grid.wrap(x);
         }
     }
 

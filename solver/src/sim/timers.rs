@@ -18,10 +18,12 @@ pub enum Phase {
     Walls,
     /// Momentum equation.
     Forces,
+    /// Particle shifting.
+    Shifting,
 }
 
 impl Phase {
-    pub const ALL: [Phase; 7] = [
+    pub const ALL: [Phase; 8] = [
         Phase::Integrate,
         Phase::Compact,
         Phase::CellList,
@@ -29,6 +31,7 @@ impl Phase {
         Phase::Density,
         Phase::Walls,
         Phase::Forces,
+        Phase::Shifting,
     ];
 
     pub fn name(self) -> &'static str {
@@ -40,13 +43,14 @@ impl Phase {
             Phase::Density => "density-eos",
             Phase::Walls => "walls",
             Phase::Forces => "forces",
+            Phase::Shifting => "shifting",
         }
     }
 }
 
 #[derive(Clone, Debug, Default)]
 pub struct Timers {
-    totals: [Duration; 7],
+    totals: [Duration; 8],
 }
 
 impl Timers {
