@@ -12,7 +12,7 @@ const CASE: &str = r#"name = "cli-box"
 dimension = 2
 dx = 0.04
 domain = { min = [0.0, -0.16], max = [0.8, 0.8], periodic = [true, false] }
-physics = { gravity = [0.0, -9.81], artificial_viscosity = 0.02 }
+physics = { gravity = [0.0, -9.81], artificial_viscosity = 0.02, shifting = 1.0 }
 time = { end_time = 1.0, output_interval = 0.01 }
 [[phase]]
 name = "water"

@@ -98,3 +98,96 @@ pub fn shift<const D: usize>(
     let scale = -0.5 * params.coefficient * (c * dt) * (c * dt) * sigma_i;
     std::array::from_fn(|d| scale * sum_i[d])
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::Wendland;
+
+    /// A 15 × 15 lattice with the centre particle displaced by `offset`; brute-force ordered
+    /// pairs. Returns the centre's shift and the near-surface flags of the centre and a corner.
+    fn centre_shift(offset: [Real; 2]) -> (Vector<2>, [bool; 2]) {
+        let dx = 0.1;
+        let kernel = <Wendland as Kernel<2>>::new(1.3 * dx);
+        let cutoff = Kernel::<2>::cutoff(&kernel);
+        let n = 15;
+        let centre = (n / 2) * n + n / 2;
+        let mut pos: Vec<Vector<2>> = (0..n * n)
+            .map(|k| [(k % n) as Real * dx, (k / n) as Real * dx])
+            .collect();
+        pos[centre][0] += offset[0];
+        pos[centre][1] += offset[1];
+        let mut pairs = PairList::default();
+        for i in 0..pos.len() {
+            for j in 0..pos.len() {
+                if i != j && norm2(&sub(&pos[i], &pos[j])) < cutoff * cutoff {
+                    pairs.fluid.push([i as u32, j as u32]);
+                }
+            }
+        }
+        pairs.symmetric = false;
+        let sigma: Vec<Real> = (0..pos.len())
+            .map(|i| {
+                pos.iter()
+                    .map(|x| Kernel::<2>::w(&kernel, norm2(&sub(&pos[i], x)).sqrt()))
+                    .sum()
+            })
+            .collect();
+        let inv2: Vec<Real> = sigma.iter().map(|s| 1.0 / (s * s)).collect();
+        let sigma_lattice = sigma[centre - 2 * n - 2];
+        let params = Shifting {
+            coefficient: 1.0,
+            surface_ratio: 0.95,
+        };
+        let (mut sums, mut near) = (Vec::new(), Vec::new());
+        consistency_sums(
+            &kernel,
+            &params,
+            sigma_lattice,
+            &pairs,
+            &pos,
+            &sigma,
+            &inv2,
+            1.0,
+            &mut sums,
+            &mut near,
+        );
+        let dr = shift(
+            &params,
+            10.0,
+            0.25 * 0.13 / 10.0,
+            sigma[centre],
+            &sums[centre],
+        );
+        (dr, [near[centre], near[0]])
+    }
+
+    #[test]
+    fn a_regular_lattice_is_not_shifted() {
+        let (dr, near) = centre_shift([0.0, 0.0]);
+        assert!(dr.iter().all(|c| c.abs() < 1e-15), "{dr:?}");
+        assert_eq!(
+            near,
+            [false, true],
+            "only the lattice's rim is a free surface"
+        );
+    }
+
+    #[test]
+    fn a_displaced_particle_is_pushed_back_towards_its_site() {
+        for offset in [[0.02, 0.0], [0.0, -0.015], [0.01, 0.01]] {
+            let (dr, _) = centre_shift(offset);
+            let along = dr[0] * offset[0] + dr[1] * offset[1];
+            let across = dr[0] * offset[1] - dr[1] * offset[0];
+            assert!(along < 0.0, "{offset:?} → {dr:?}");
+            assert!(
+                across.abs() < 1e-9 * along.abs().max(1e-30) + 1e-18,
+                "{dr:?}"
+            );
+            assert!(
+                norm2(&dr).sqrt() < norm2(&offset).sqrt(),
+                "overshoot: {dr:?}"
+            );
+        }
+    }
+}
