@@ -27,14 +27,15 @@ fn dam_break(split: &str) -> String {
     format!("{text}\n[parallel]\noutput = \"{split}\"\n")
 }
 
-/// A periodic 2D box of 56 × 56 particles with random velocities (no walls, no gravity).
+/// A periodic 2D box of 56 × 56 particles with random velocities and particle shifting (no
+/// walls, no gravity).
 fn periodic_box(split: &str) -> String {
     format!(
         r#"name = "pbox"
 dimension = 2
 dx = 0.01
 domain = {{ min = [0.0, 0.0], max = [0.56, 0.56], periodic = [true, true] }}
-physics = {{ background_pressure = 1000.0 }}
+physics = {{ background_pressure = 1000.0, shifting = 1.0 }}
 time = {{ end_time = 1.0, output_interval = 1.0 }}
 [[phase]]
 name = "water"
