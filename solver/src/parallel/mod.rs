@@ -36,7 +36,7 @@ use crate::cells::CellList;
 use crate::grid::Grid;
 use crate::kernel::Kernel;
 use crate::math::Real;
-use crate::particles::Particles;
+use crate::particles::{Particles, WALL_PHASE};
 use crate::sim::Simulation;
 use exchange::Buffers;
 use mpi::collective::SystemOperation;
@@ -67,6 +67,9 @@ pub struct Exchange<const D: usize> {
     pub comm_seconds: Cell<f64>,
     /// Re-balancing log lines not yet printed.
     pub events: Vec<String>,
+    /// Whether any rank holds wall particles (otherwise the refresh after the wall pass has
+    /// nothing to send).
+    walls_anywhere: bool,
 }
 
 impl<const D: usize> std::fmt::Debug for Exchange<D> {
@@ -132,7 +135,13 @@ impl<const D: usize> Exchange<D> {
             hist: std::array::from_fn(|_| Vec::new()),
             comm_seconds: Cell::new(0.0),
             events: Vec::new(),
+            walls_anywhere: true,
         };
+        let walls = (0..parts.n_real).any(|i| parts.phase[i] == WALL_PHASE) as u64;
+        let mut any = 0u64;
+        ex.world
+            .all_reduce_into(&walls, &mut any, SystemOperation::max());
+        ex.walls_anywhere = any > 0;
         ex.decomp = ex.balanced(parts);
         Ok(ex)
     }
@@ -265,12 +274,14 @@ pub(crate) fn add_halo<const D: usize>(
     ex.add_time(s);
 }
 
-/// Hook 3: refresh of the ghosts' σ, ρ, p, v (remote by message, then local images).
+/// Hook 3: refresh of the ghosts' σ, ρ, p, v (remote by message, then local images);
+/// `after_walls`: the refresh after the wall pass, which only wall particles need.
 pub(crate) fn update_ghosts<const D: usize>(
     par: &mut Option<Exchange<D>>,
     parts: &mut Particles<D>,
+    after_walls: bool,
 ) {
-    if let Some(ex) = par {
+    if let Some(ex) = par.as_mut().filter(|ex| ex.walls_anywhere || !after_walls) {
         let s = exchange::refresh(&ex.world, parts, &mut ex.buffers);
         ex.add_time(s);
     }

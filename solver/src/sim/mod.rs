@@ -286,7 +286,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 parts.p[i] = p;
             }
         }
-        crate::parallel::update_ghosts(&mut self.par, parts);
+        crate::parallel::update_ghosts(&mut self.par, parts, false);
         self.timers.stop(TimerPhase::Density, t0);
 
         let t0 = self.timers.start();
@@ -308,7 +308,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             &mut parts.sigma,
             &mut ws.wall_sums,
         );
-        crate::parallel::update_ghosts(&mut self.par, parts);
+        crate::parallel::update_ghosts(&mut self.par, parts, true);
         self.timers.stop(TimerPhase::Walls, t0);
 
         let t0 = self.timers.start();
