@@ -9,12 +9,16 @@
 //! [`cells`] (cell list, compaction in cell order), [`halo`] (ghosts), [`pairs`] (pair lists and
 //! their brute-force twin), [`physics`] (the passes), [`sim`] (the time loop, blow-up guard).
 //! [`case`] (case files, geometry, lattice fill), [`io`] (H5Part output and restart through
-//! `sph-h5part`), [`driver`] (dimension × kernel dispatch, the run loop), [`bench`] and
-//! [`validation`].
+//! `sph-h5part`; 2D → 3D extrusion), [`driver`] (dimension × kernel dispatch, the serial run
+//! loop), [`parallel`] (MPI: decomposition, halos, migration, output pieces, restart on any
+//! rank count, scaling benchmark), [`bench`] and [`validation`].
 //!
-//! Entry points: [`driver::run`] and [`driver::init`] (what `sph-solve run|init` call),
+//! Entry points: [`driver::run`] and [`driver::init`] (the serial run and `sph-solve init`),
 //! [`driver::simulation_from_case`] for a typed [`sim::Simulation`] on in-memory data (tests,
-//! validation), [`bench::run_benchmarks`] and [`validation::run_all`].
+//! validation), [`bench::run_benchmarks`] and [`validation::run_all`];
+//! [`parallel::run::run`] (what `sph-solve run` calls: the serial driver on one rank, the MPI
+//! run otherwise), [`io::extrude::extrude`] (`sph-solve extrude`) and
+//! [`parallel::bench::scaling`] (`sph-solve bench --mpi-scaling`).
 
 pub mod bench;
 pub mod case;

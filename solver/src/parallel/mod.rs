@@ -1,19 +1,19 @@
 //! The MPI layer of the solver (DESIGN.md §4, issue 5): Cartesian domain decomposition
 //! ([`decomp`]), migration, halo and ghost refresh ([`exchange`]), parallel output pieces and
 //! their manifest ([`pieces`]) and the parallel run loop with restart on any rank count
-//! ([`run`]), and the scaling benchmark ([`bench`]).
+//! ([`run`]), and the scaling benchmark ([`bench`](mod@bench)).
 //!
 //! A [`Simulation`] runs serially unless an [`Exchange`] is attached
 //! ([`Simulation::attach_exchange`]); the attached exchange makes its grid the search grid of
 //! the rank's sub-domain and hooks four calls into the step:
-//! 1. before the compaction: [`migrate`] — particles that left the sub-domain go to their
+//! 1. before the compaction: `migrate` — particles that left the sub-domain go to their
 //!    owner (and, when the imbalance exceeds `parallel.rebalance_threshold`, the cuts move);
-//! 2. after the compaction: [`add_halo`] — ghost copies from the neighbours (shifted across
+//! 2. after the compaction: `add_halo` — ghost copies from the neighbours (shifted across
 //!    split periodic axes) appended to the ghost region before the local periodic images, so the
 //!    pair loop is unchanged;
-//! 3. at each ghost refresh: [`update_ghosts`] — σ, ρ, p, v of remote ghosts by message, then
+//! 3. at each ghost refresh: `update_ghosts` — σ, ρ, p, v of remote ghosts by message, then
 //!    the local images;
-//! 4. in the Δt: [`global_max`] of the fastest speed, so every rank takes the same Δt.
+//! 4. in the Δt: `global_max` of the fastest speed, so every rank takes the same Δt.
 //!
 //! Periodic axes that are not split keep the serial local images (`halo.rs`). A rank that fails
 //! stops the job with `MPI_Abort` after printing its message (`sph-solve`'s `main`), so a
