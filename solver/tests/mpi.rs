@@ -457,6 +457,26 @@ fn restart_on_another_rank_count_continues() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--out") && err.contains("2 ranks"), "{err}");
+    // In place on the same rank count: the pieces and the manifest continue.
+    run_ok(
+        2,
+        &[
+            "run",
+            "--restart",
+            &p("first"),
+            "--from-step",
+            "1",
+            "--steps",
+            "10",
+        ],
+    );
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    assert!(text.contains("complete_steps = [0, 1, 2]"), "{text}");
+    assert_same(
+        &whole,
+        &state(&dir.path().join("first"), 2),
+        "restart in place",
+    );
 }
 
 /// Every attribute and dataset of two files, except the case text (which names the split).

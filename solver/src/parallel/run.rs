@@ -226,6 +226,16 @@ fn run_typed<const D: usize, K: Kernel<D>>(
             let phases = sim.phases.clone();
             let (target, fresh) = match out_dir {
                 Some(o) => (o, true),
+                None if complete.is_none() => {
+                    return Err(IoError::Restart {
+                        path: files[0].clone(),
+                        problem: format!(
+                            "a serial series cannot be continued in place on {} ranks: restart into a new directory with --out",
+                            world.size()
+                        ),
+                    }
+                    .into())
+                }
                 None => (dir, false),
             };
             let w = PieceWriter::open(world, target, case, &phases, fresh, from_step)?;
