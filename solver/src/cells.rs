@@ -1,6 +1,6 @@
 //! Cell-linked list and the end-of-step compaction.
 //!
-//! The compaction that drops ghosts (and, later, deleted or migrated particles) writes the kept
+//! The compaction that drops ghosts (and migrated particles, [`Compactor::compact_dropping`]) writes the kept
 //! particles into fresh arrays in cell order: a counting sort by cell that the deletion pass pays
 //! for anyway (DESIGN.md §4, "sorted for free"). With `sorted = false` the data keep their order
 //! and only the index list `order` is sorted, which is the ablation the benchmark measures.
@@ -82,8 +82,28 @@ impl<const D: usize> Compactor<D> {
         sorted: bool,
         cells: &mut CellList,
     ) {
+        self.compact_dropping(parts, grid, sorted, cells, &[]);
+    }
+
+    /// [`Compactor::compact`] that also drops the owned particles `i` with `dropped[i]` (the
+    /// particles that migrated to another rank; `dropped` is empty or one flag per owned
+    /// particle), in the same gather.
+    pub fn compact_dropping(
+        &mut self,
+        parts: &mut Particles<D>,
+        grid: &Grid<D>,
+        sorted: bool,
+        cells: &mut CellList,
+        dropped: &[bool],
+    ) {
         parts.truncate_ghosts();
-        let n = parts.n_real;
+        debug_assert!(dropped.is_empty() || dropped.len() == parts.n_real);
+        if !sorted && dropped.contains(&true) {
+            self.perm.clear();
+            self.perm
+                .extend((0..parts.n_real as u32).filter(|&i| !dropped[i as usize]));
+            self.gather_owned(parts);
+        }
         self.cells.clear();
         self.cells.extend(
             parts
@@ -96,30 +116,48 @@ impl<const D: usize> Compactor<D> {
             cells.cell_of.extend_from_slice(&self.cells);
             return;
         }
+        let dropped = if dropped.contains(&true) {
+            dropped
+        } else {
+            &[]
+        };
         let n_cells = grid.cell_count();
         self.counts.clear();
         self.counts.resize(n_cells + 1, 0);
-        for &c in &self.cells {
-            self.counts[c as usize + 1] += 1;
+        let kept = |i: usize| dropped.is_empty() || !dropped[i];
+        for (i, &c) in self.cells.iter().enumerate() {
+            self.counts[c as usize + 1] += kept(i) as u32;
         }
         for c in 0..n_cells {
             self.counts[c + 1] += self.counts[c];
         }
         self.perm.clear();
-        self.perm.resize(n, 0);
+        self.perm.resize(self.counts[n_cells] as usize, 0);
         for (i, &c) in self.cells.iter().enumerate() {
-            let slot = &mut self.counts[c as usize];
-            self.perm[*slot as usize] = i as u32;
-            *slot += 1;
+            if kept(i) {
+                let slot = &mut self.counts[c as usize];
+                self.perm[*slot as usize] = i as u32;
+                *slot += 1;
+            }
         }
+        self.gather_owned(parts);
+        cells
+            .cell_of
+            .extend(self.perm.iter().map(|&k| self.cells[k as usize]));
+    }
+
+    /// Replace the owned particles by those listed in `self.perm`, in that order (no ghosts).
+    fn gather_owned(&mut self, parts: &mut Particles<D>) {
         gather(&mut parts.pos, &mut self.vectors, &self.perm);
         gather(&mut parts.vel, &mut self.vectors, &self.perm);
         gather(&mut parts.acc, &mut self.vectors, &self.perm);
         gather(&mut parts.mass, &mut self.reals, &self.perm);
         gather(&mut parts.phase, &mut self.bytes, &self.perm);
         gather(&mut parts.particle_id, &mut self.ids, &self.perm);
-        cells
-            .cell_of
-            .extend(self.perm.iter().map(|&k| self.cells[k as usize]));
+        let n = self.perm.len();
+        parts.sigma.resize(n, 0.0);
+        parts.rho.resize(n, 0.0);
+        parts.p.resize(n, 0.0);
+        parts.n_real = n;
     }
 }

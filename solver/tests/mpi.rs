@@ -274,6 +274,36 @@ fn periodic_box_is_the_same_on_1_2_4_ranks() {
     same_on_1_2_4("periodic box", periodic_box, true);
 }
 
+/// With `sorted = false` the compaction keeps the memory order and removes the migrated
+/// particles by itself; 3 ranks give uneven slabs.
+#[test]
+fn unsorted_layout_is_the_same_on_3_ranks() {
+    let text =
+        periodic_box("per-rank").replace("time = {", "numerics = { sorted = false }\ntime = {");
+    assert!(text.contains("sorted = false"));
+    let dir = tempfile::tempdir().unwrap();
+    let case = write(dir.path(), "u.toml", &text);
+    let out = |n: usize| dir.path().join(format!("n{n}"));
+    for n in [1, 3] {
+        run_ok(
+            n,
+            &[
+                "run",
+                case.to_str().unwrap(),
+                "--out",
+                out(n).to_str().unwrap(),
+                "--steps",
+                "20",
+            ],
+        );
+    }
+    assert_same(
+        &state(&out(1), 1),
+        &state(&out(3), 1),
+        "unsorted periodic box on 3 ranks",
+    );
+}
+
 /// The 3D benchmark box (periodic on all axes, random velocities) at 16³ particles split
 /// 2 × 2 × 2: faces, edges and corners all cross ranks and periodic faces.
 #[test]

@@ -39,6 +39,8 @@ pub(crate) struct Buffers {
     halo_recv: Vec<Count>,
     /// Per destination while building the halo: (owned index, shifted position).
     halo_dest: Vec<Vec<(u32, [Real; 3])>>,
+    /// Migration: owned particles sent away, dropped by the next compaction.
+    pub(crate) dropped: Vec<bool>,
 }
 
 fn displs(counts: &[Count], out: &mut Vec<Count>) {
@@ -84,8 +86,9 @@ fn flatten(b: &mut Buffers) {
     }
 }
 
-/// Send every owned particle outside this rank's sub-domain to its owner and append the
-/// particles received. Ghosts must already be dropped. Returns the seconds in MPI.
+/// Send every owned particle outside this rank's sub-domain to its owner, mark it in
+/// `b.dropped` (the compaction drops it in its gather, [`crate::cells::Compactor::compact_dropping`])
+/// and append the particles received. Returns the seconds in MPI.
 pub(crate) fn migrate<const D: usize>(
     world: &SimpleCommunicator,
     decomp: &Decomposition<D>,
@@ -100,20 +103,12 @@ pub(crate) fn migrate<const D: usize>(
         d.clear();
     }
     let n = parts.n_real;
-    let mut keep = 0;
+    b.dropped.clear();
+    b.dropped.resize(n, false);
     for i in 0..n {
         let owner = decomp.owner(&parts.pos[i]);
-        if owner == rank {
-            if keep != i {
-                parts.pos[keep] = parts.pos[i];
-                parts.vel[keep] = parts.vel[i];
-                parts.acc[keep] = parts.acc[i];
-                parts.mass[keep] = parts.mass[i];
-                parts.phase[keep] = parts.phase[i];
-                parts.particle_id[keep] = parts.particle_id[i];
-            }
-            keep += 1;
-        } else {
+        if owner != rank {
+            b.dropped[i] = true;
             let r = &mut b.dest[owner];
             r.extend_from_slice(&parts.pos[i]);
             r.extend_from_slice(&parts.vel[i]);
@@ -123,8 +118,6 @@ pub(crate) fn migrate<const D: usize>(
             r.push(f64::from_bits(parts.particle_id[i]));
         }
     }
-    parts.n_real = keep;
-    parts.truncate_ghosts();
     flatten(b);
     let seconds = all_to_all(world, b, false);
     let rec = 3 * D + 3;
@@ -139,8 +132,28 @@ pub(crate) fn migrate<const D: usize>(
         );
         let last = parts.n_real - 1;
         parts.acc[last] = v(2);
+        b.dropped.push(false);
     }
     seconds
+}
+
+/// Remove the particles marked in `b.dropped` now (before a second migration).
+pub(crate) fn remove_dropped<const D: usize>(parts: &mut Particles<D>, b: &mut Buffers) {
+    let mut keep = 0;
+    for i in 0..parts.n_real {
+        if !b.dropped[i] {
+            parts.pos[keep] = parts.pos[i];
+            parts.vel[keep] = parts.vel[i];
+            parts.acc[keep] = parts.acc[i];
+            parts.mass[keep] = parts.mass[i];
+            parts.phase[keep] = parts.phase[i];
+            parts.particle_id[keep] = parts.particle_id[i];
+            keep += 1;
+        }
+    }
+    parts.n_real = keep;
+    parts.truncate_ghosts();
+    b.dropped.clear();
 }
 
 /// Halo exchange after the compaction: every owned particle within one cut-off (open) of

@@ -8,6 +8,7 @@
 //! the rank's sub-domain and hooks four calls into the step:
 //! 1. before the compaction: `migrate` — particles that left the sub-domain go to their
 //!    owner (and, when the imbalance exceeds `parallel.rebalance_threshold`, the cuts move);
+//!    the compaction drops the departed in the gather that sorts the rest into cell order;
 //! 2. after the compaction: `add_halo` — ghost copies from the neighbours (shifted across
 //!    split periodic axes) appended to the ghost region before the local periodic images, so the
 //!    pair loop is unchanged;
@@ -223,13 +224,15 @@ pub(crate) fn migrate<const D: usize>(
     if step < ex.last_rebalance + ex.interval {
         return;
     }
+    let leaving = ex.buffers.dropped.iter().filter(|&&d| d).count();
     let t0 = std::time::Instant::now();
-    let before = Decomposition::<D>::imbalance(&ex.counts(parts.n_real));
+    let before = Decomposition::<D>::imbalance(&ex.counts(parts.n_real - leaving));
     ex.add_time(t0.elapsed().as_secs_f64());
     if before <= ex.threshold {
         return;
     }
     ex.last_rebalance = step;
+    exchange::remove_dropped(parts, &mut ex.buffers);
     let new = ex.balanced(parts);
     if new == ex.decomp {
         return;
@@ -238,8 +241,9 @@ pub(crate) fn migrate<const D: usize>(
     let s = exchange::migrate(&ex.world, &ex.decomp, ex.rank, parts, &mut ex.buffers);
     ex.add_time(s);
     *grid = ex.local_grid();
+    let leaving = ex.buffers.dropped.iter().filter(|&&d| d).count();
     let t0 = std::time::Instant::now();
-    let after = Decomposition::<D>::imbalance(&ex.counts(parts.n_real));
+    let after = Decomposition::<D>::imbalance(&ex.counts(parts.n_real - leaving));
     ex.add_time(t0.elapsed().as_secs_f64());
     ex.events.push(format!(
         "step {step}: re-balanced, particle imbalance (max/mean - 1) {:.1}% -> {:.1}%, cuts {:?}",
@@ -247,6 +251,11 @@ pub(crate) fn migrate<const D: usize>(
         100.0 * after,
         ex.decomp.cuts
     ));
+}
+
+/// The owned particles the compaction drops (migrated away); empty in a serial run.
+pub(crate) fn dropped<const D: usize>(par: &Option<Exchange<D>>) -> &[bool] {
+    par.as_ref().map_or(&[], |ex| &ex.buffers.dropped)
 }
 
 /// Hook 2: remote ghosts after the compaction (before the local periodic images).

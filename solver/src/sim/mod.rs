@@ -242,8 +242,13 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let parts = &mut self.parts;
         let t0 = self.timers.start();
         crate::parallel::migrate(&mut self.par, parts, &mut self.grid, self.step);
-        ws.compactor
-            .compact(parts, &self.grid, self.switches.sorted, &mut ws.cells);
+        ws.compactor.compact_dropping(
+            parts,
+            &self.grid,
+            self.switches.sorted,
+            &mut ws.cells,
+            crate::parallel::dropped(&self.par),
+        );
         self.timers.stop(TimerPhase::Compact, t0);
 
         let t0 = self.timers.start();
