@@ -30,14 +30,15 @@ use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
 
 use crate::math::{distance2, Dim, Periodic, Real, AXIS_NAMES};
-use crate::union_find::UnionFind;
+use crate::union_find::{BlockUnionFind, UnionFind};
 
 /// Relative enlargement of the kd-tree query radius; the exact test follows.
 pub(crate) const CANDIDATE_SLACK: Real = 1e-9;
 
 /// Consecutive (Morton-sorted) particles that share one kd-tree query: the query sphere is
 /// their bounding sphere grown by the link length, and the candidates are then tested against
-/// each member. Eight members keep the sphere small while dividing the traversals by eight.
+/// each member. Eight members keep the sphere small while dividing the traversals by eight
+/// (sixteen or 32, or one query per 64 screened per group, measured no cheaper).
 const GROUP_LEN: u32 = 8;
 
 /// Borrowed positions, structure of arrays. `z` is ignored (and may be empty) in 2D.
@@ -299,7 +300,7 @@ pub(crate) fn components_kdtree<const K: usize>(
         return (Vec::new(), 0);
     }
     let periodic = &params.periodic;
-    let (order, lo, hi) = morton_order::<K>(positions, periodic);
+    let (order, lo, hi) = morton_order::<K>(positions, periodic, params.link_length);
     let sorted: Vec<[Real; K]> = order
         .par_iter()
         .map(|&i| positions.point::<K>(periodic, i as usize))
@@ -321,65 +322,30 @@ pub(crate) fn components_kdtree<const K: usize>(
             .expect("u32 items cover < 2^32 - 1 particles")
     };
 
-    let lengths = periodic.lengths::<K>();
-    let link = params.link_length;
-    let r2 = link * link;
     let mut forest = UnionFind::new(n);
     let blocks_per_thread = 4;
     let block_len = n
         .div_ceil(rayon::current_num_threads() * blocks_per_thread)
         .max(256)
         .next_multiple_of(GROUP_LEN as usize);
+    let search = GroupSearch {
+        tree: &tree,
+        sorted: &sorted,
+        origin,
+        margin,
+        link: params.link_length,
+        periodic,
+        lengths: periodic.lengths::<K>(),
+    };
     let cross_links: Vec<Vec<(u32, u32)>> = forest
         .blocks_mut(block_len)
         .into_par_iter()
         .map(|mut block| {
-            let range = block.range();
-            let mut cross = Vec::new();
-            let mut images = Images::<K>::default();
-            let mut candidates: Vec<u32> = Vec::new();
-            let mut g0 = range.start;
-            while g0 < range.end {
-                let g1 = (g0 + GROUP_LEN).min(range.end);
-                let group = &sorted[g0 as usize..g1 as usize];
-                let (lo, hi) = bounding_box(group);
-                let (centre, radius) = bounding_sphere(&lo, &hi, group);
-                let reach = radius + link;
-                images.fill(&centre, periodic, reach);
-                candidates.clear();
-                let radius = reach + margin;
-                let radius2 = (radius * radius * (1.0 + 1e-6)) as f32;
-                for q in images.as_slice() {
-                    let q: [f32; K] = std::array::from_fn(|a| (q[a] - origin[a]) as f32);
-                    tree.query(&q)
-                        .within::<SquaredEuclidean<f32>>(radius2)
-                        .unsorted()
-                        .visit(|hit| {
-                            if hit.item > g0 {
-                                candidates.push(hit.item);
-                            }
-                        });
-                }
-                for &j in &candidates {
-                    let pj = &sorted[j as usize];
-                    // Most candidates of the sphere are farther than the link from the group's box.
-                    if box_distance2(&lo, &hi, pj, &lengths) >= r2 {
-                        continue;
-                    }
-                    for k in g0..g1.min(j) {
-                        if distance2(&sorted[k as usize], pj, &lengths) >= r2 {
-                            continue;
-                        }
-                        if range.contains(&j) {
-                            block.union(k, j);
-                        } else {
-                            cross.push((k, j));
-                        }
-                    }
-                }
-                g0 = g1;
+            if periodic.axes[..K].iter().any(Option::is_some) {
+                search.block::<true>(&mut block)
+            } else {
+                search.block::<false>(&mut block)
             }
-            cross
         })
         .collect();
     drop(tree);
@@ -395,6 +361,117 @@ pub(crate) fn components_kdtree<const K: usize>(
         components[i as usize] = in_sorted_order[k];
     }
     (components, count)
+}
+
+/// What the threads share while they link their blocks of Morton-sorted particles.
+struct GroupSearch<'a, const K: usize> {
+    tree: &'a ImmutableKdTree<f32, K>,
+    /// Coordinates in Morton order (periodic axes wrapped).
+    sorted: &'a [[Real; K]],
+    /// Origin of the tree's f32 coordinates.
+    origin: [Real; K],
+    /// Bound of the f32 rounding of the tree's coordinates.
+    margin: Real,
+    link: Real,
+    periodic: &'a Periodic,
+    lengths: [Real; K],
+}
+
+impl<const K: usize> GroupSearch<'_, K> {
+    /// Unions the links of one block in its slice of the forest; returns the links that leave
+    /// the block. `PERIODIC`: some axis is periodic (minimum-image differences); otherwise the
+    /// plain differences, which [`distance2`] computes bit-identically for zero lengths.
+    ///
+    /// Each link (k, j), k < j, is found by the group of k: inside the group by testing its
+    /// pairs, beyond it among the query's candidates. Once the group is one set (almost
+    /// always, inside a droplet), a candidate already in that set is skipped without a
+    /// distance test, and any other stops at its first link: that is all the components need.
+    fn block<const PERIODIC: bool>(&self, block: &mut BlockUnionFind<'_>) -> Vec<(u32, u32)> {
+        let range = block.range();
+        let sorted = self.sorted;
+        let r2 = self.link * self.link;
+        let zero = [0.0; K];
+        let lengths = if PERIODIC { &self.lengths } else { &zero };
+        let d2 = |a: &[Real; K], b: &[Real; K]| {
+            if PERIODIC {
+                distance2(a, b, lengths)
+            } else {
+                let mut s = 0.0;
+                for ax in 0..K {
+                    let d = b[ax] - a[ax];
+                    s += d * d;
+                }
+                s
+            }
+        };
+        let mut cross = Vec::new();
+        let mut images = Images::<K>::default();
+        let mut candidates: Vec<u32> = Vec::new();
+        let mut g0 = range.start;
+        while g0 < range.end {
+            let g1 = (g0 + GROUP_LEN).min(range.end);
+            let group = &sorted[g0 as usize..g1 as usize];
+            for k in g0..g1 {
+                for j in k + 1..g1 {
+                    if d2(&sorted[k as usize], &sorted[j as usize]) < r2 {
+                        block.union(k, j);
+                    }
+                }
+            }
+            let first = block.find(g0);
+            let one_set = (g0 + 1..g1).all(|k| block.find(k) == first);
+            let mut root = first;
+            let (lo, hi) = bounding_box(group);
+            let (centre, radius) = bounding_sphere(&lo, &hi, group);
+            let reach = radius + self.link;
+            images.fill(&centre, self.periodic, reach);
+            candidates.clear();
+            let radius = reach + self.margin;
+            let radius2 = (radius * radius * (1.0 + 1e-6)) as f32;
+            for q in images.as_slice() {
+                let q: [f32; K] = std::array::from_fn(|a| (q[a] - self.origin[a]) as f32);
+                self.tree
+                    .query(&q)
+                    .within::<SquaredEuclidean<f32>>(radius2)
+                    .unsorted()
+                    .visit(|hit| {
+                        if hit.item >= g1 {
+                            candidates.push(hit.item);
+                        }
+                    });
+            }
+            for &j in &candidates {
+                let pj = &sorted[j as usize];
+                // Most candidates of the sphere are farther than the link from the group's box.
+                if box_distance2(&lo, &hi, pj, lengths) >= r2 {
+                    continue;
+                }
+                let local = range.contains(&j);
+                if one_set && local && block.find(j) == root {
+                    continue;
+                }
+                for k in g0..g1 {
+                    if d2(&sorted[k as usize], pj) >= r2 {
+                        continue;
+                    }
+                    if local {
+                        block.union(k, j);
+                    } else {
+                        cross.push((k, j));
+                    }
+                    if one_set {
+                        // One link joins j to every member.
+                        if local {
+                            root = block.find(g0);
+                        }
+                        break;
+                    }
+                }
+            }
+            g0 = g1;
+        }
+        cross
+    }
 }
 
 /// Component number per particle by testing all pairs.
@@ -523,6 +600,7 @@ impl<const K: usize> Images<K> {
 fn morton_order<const K: usize>(
     positions: &Positions<'_>,
     periodic: &Periodic,
+    link: Real,
 ) -> (Vec<u32>, [Real; K], [Real; K]) {
     let n = positions.len();
     let (lo, hi) = (0..n)
@@ -548,7 +626,18 @@ fn morton_order<const K: usize>(
                 (l1, h1)
             },
         );
-    let bits = if K == 2 { 32 } else { 21 };
+    // Cells of half a link keep every group compact. When that resolution fits in 32 key bits
+    // the key and the index share one u64 (a cheaper sort); otherwise 64-bit keys are paired.
+    let packed_bits = 32 / K as u32;
+    let extent = (0..K).map(|a| hi[a] - lo[a]).fold(0.0, Real::max);
+    let packed = extent <= 0.5 * link * ((1u64 << packed_bits) - 1) as Real;
+    let bits = if packed {
+        packed_bits
+    } else if K == 2 {
+        32
+    } else {
+        21
+    };
     let cells = ((1u64 << bits) - 1) as Real;
     let scale: [Real; K] = std::array::from_fn(|a| {
         let extent = hi[a] - lo[a];
@@ -558,20 +647,31 @@ fn morton_order<const K: usize>(
             0.0
         }
     });
-    let mut keyed: Vec<(u64, u32)> = (0..n)
-        .into_par_iter()
-        .map(|i| {
-            let p = positions.point::<K>(periodic, i);
-            let mut code = 0u64;
-            for a in 0..K {
-                let cell = ((p[a] - lo[a]) * scale[a]) as u64;
-                code |= if K == 2 { spread2(cell) } else { spread3(cell) } << a;
-            }
-            (code, i as u32)
-        })
-        .collect();
-    keyed.par_sort_unstable();
-    (keyed.into_iter().map(|(_, i)| i).collect(), lo, hi)
+    let code = |i: usize| {
+        let p = positions.point::<K>(periodic, i);
+        let mut code = 0u64;
+        for a in 0..K {
+            let cell = ((p[a] - lo[a]) * scale[a]) as u64;
+            code |= if K == 2 { spread2(cell) } else { spread3(cell) } << a;
+        }
+        code
+    };
+    let order = if packed {
+        let mut keyed: Vec<u64> = (0..n)
+            .into_par_iter()
+            .map(|i| (code(i) << 32) | i as u64)
+            .collect();
+        keyed.par_sort_unstable();
+        keyed.into_par_iter().map(|k| k as u32).collect()
+    } else {
+        let mut keyed: Vec<(u64, u32)> = (0..n)
+            .into_par_iter()
+            .map(|i| (code(i), i as u32))
+            .collect();
+        keyed.par_sort_unstable();
+        keyed.into_par_iter().map(|(_, i)| i).collect()
+    };
+    (order, lo, hi)
 }
 
 /// Spreads the low 21 bits of `v` to every third bit.

@@ -90,6 +90,12 @@ impl BlockUnionFind<'_> {
         self.offset..self.offset + self.parent.len() as u32
     }
 
+    /// Root of an element of this block, compressing the path.
+    #[inline]
+    pub(crate) fn find(&mut self, x: u32) -> u32 {
+        find(self.parent, self.offset, x)
+    }
+
     /// Joins two elements that both lie in this block.
     #[inline]
     pub(crate) fn union(&mut self, a: u32, b: u32) -> bool {
