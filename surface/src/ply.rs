@@ -219,7 +219,9 @@ fn indices(p: &Property) -> Option<Vec<i64>> {
     })
 }
 
-/// Read a triangle mesh (positions and faces; polygons are fanned into triangles).
+/// Read a triangle mesh: positions, faces (polygons are fanned into triangles) and every other
+/// numeric scalar vertex property as a float attribute (e.g. the `speed` and `particle_id`
+/// that [`write_ply`] stores; normals `nx ny nz` are recomputed by users, not kept).
 pub fn read_ply(path: impl AsRef<Path>) -> Result<Mesh> {
     let path = path.as_ref();
     let bad = |message: String| Error::Input {
@@ -243,6 +245,20 @@ pub fn read_ply(path: impl AsRef<Path>) -> Result<Mesh> {
         };
         vertices.push([c("x")?, c("y")?, c("z")?]);
     }
+    let mut attributes = Vec::new();
+    if let Some(first) = verts.first() {
+        let skip = ["x", "y", "z", "nx", "ny", "nz"];
+        for name in first.keys().filter(|k| !skip.contains(&k.as_str())) {
+            let data: Option<Vec<f64>> =
+                verts.iter().map(|v| v.get(name).and_then(as_f64)).collect();
+            if let Some(data) = data {
+                attributes.push(crate::mesh::Attribute {
+                    name: name.clone(),
+                    data: crate::mesh::AttrData::Float(data),
+                });
+            }
+        }
+    }
     let mut triangles = Vec::new();
     for (i, f) in ply.payload.get("face").into_iter().flatten().enumerate() {
         let idx = f
@@ -260,6 +276,7 @@ pub fn read_ply(path: impl AsRef<Path>) -> Result<Mesh> {
     Ok(Mesh {
         vertices,
         triangles,
+        attributes,
         ..Mesh::default()
     })
 }

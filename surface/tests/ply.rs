@@ -98,6 +98,28 @@ fn binary_and_ascii_ply_load_in_trimesh_and_meshio() {
         let back = read_ply(&path).unwrap();
         assert_eq!(back.vertices, mesh.vertices);
         assert_eq!(back.triangles, mesh.triangles);
+        let floats = |m: &sph_surface::Mesh, name: &str| -> Vec<f64> {
+            let a = m.attributes.iter().find(|a| a.name == name);
+            match a.map(|a| &a.data) {
+                Some(sph_surface::mesh::AttrData::Float(v)) => v.clone(),
+                Some(sph_surface::mesh::AttrData::UInt(v)) => v.iter().map(|&x| x as f64).collect(),
+                None => panic!("no attribute {name}"),
+            }
+        };
+        for name in ["speed", "particle_id"] {
+            let (want, got) = (floats(&mesh, name), floats(&back, name));
+            assert_eq!(want.len(), got.len(), "{name}");
+            for (w, g) in want.iter().zip(&got) {
+                assert!(
+                    (w - g).abs() <= 1e-6 * w.abs().max(1.0),
+                    "{name}: {w} vs {g}"
+                );
+            }
+        }
+        assert!(
+            back.attributes.iter().all(|a| a.name != "nx"),
+            "normals are not attributes"
+        );
     }
     assert_eq!(
         std::fs::read_dir(dir.path()).unwrap().count(),
