@@ -23,8 +23,12 @@ use crate::real::{Point3, Real};
 use crate::{Error, Result};
 use rayon::prelude::*;
 
-/// Points per block when the count is chosen automatically.
-const POINTS_PER_BLOCK: usize = 250_000;
+/// Points per block when the count is chosen automatically: large enough that the 3α overlaps
+/// stay a small share (at 10⁶ points 4 blocks cost one CPU second less than 6 and no more than
+/// 2), small enough to bound the memory and to give the threads a few blocks each.
+const POINTS_PER_BLOCK: usize = 500_000;
+/// Below this a single triangulation is cheaper than overlapping blocks.
+const MIN_PARALLEL: usize = 166_000;
 
 /// Number of blocks: `requested` if non-zero, otherwise from the point count and threads.
 pub fn block_count(n: usize, requested: usize) -> usize {
@@ -32,7 +36,7 @@ pub fn block_count(n: usize, requested: usize) -> usize {
         return requested;
     }
     let threads = rayon::current_num_threads().max(1);
-    if n < 2 * POINTS_PER_BLOCK / 3 {
+    if n < MIN_PARALLEL {
         return 1;
     }
     n.div_ceil(POINTS_PER_BLOCK).div_ceil(threads) * threads

@@ -44,23 +44,26 @@ pub struct Delaunay3 {
     dup: Vec<u32>,
 }
 
-/// One tetrahedron: internal vertex ids and encoded neighbours, in one cache-line half.
+/// One tetrahedron: internal vertex ids and encoded neighbours, exactly one aligned half cache
+/// line (never split across two lines).
 #[derive(Clone, Copy)]
+#[repr(C, align(32))]
 struct Tet {
     v: [u32; 4],
     n: [u32; 4],
-    /// Insertion stamp of the last conflict test (beside the data the test reads).
-    mark: u32,
 }
 
 const DEAD: Tet = Tet {
     v: [NONE; 4],
     n: [NONE; 4],
-    mark: 0,
 };
 
 /// Scratch space of the insertion, reused across points.
 struct Scratch {
+    /// Insertion stamp of the last conflict test of each tetrahedron slot, apart from the
+    /// tetrahedra: the cavity search reads the marks of many neighbours whose corners it never
+    /// needs, and a dense array of marks keeps those reads in cache.
+    marks: Vec<u32>,
     stamp: u32,
     stack: Vec<u32>,
     cavity: Vec<u32>,
@@ -119,9 +122,9 @@ impl Delaunay3 {
         d.tets.push(Tet {
             v: [m, m + 1, m + 2, m + 3],
             n: [NONE; 4],
-            mark: 0,
         });
         let mut sc = Scratch {
+            marks: Vec::with_capacity(7 * n + 16),
             stamp: 1,
             stack: Vec::new(),
             cavity: Vec::new(),
@@ -131,6 +134,7 @@ impl Delaunay3 {
             touched: Vec::new(),
             rng: 0x9e37_79b9,
         };
+        sc.marks.push(0);
         let mut last = 0u32;
         for ip in 0..m {
             last = d.insert(ip, last, &mut sc);
@@ -249,14 +253,14 @@ impl Delaunay3 {
         let t0 = self.locate(p, last, &mut sc.rng);
         sc.stamp = sc.stamp.wrapping_add(2);
         if sc.stamp < 2 {
-            self.tets.iter_mut().for_each(|t| t.mark = 0);
+            sc.marks.iter_mut().for_each(|m| *m = 0);
             sc.stamp = 2;
         }
         let (conflict, outside) = (sc.stamp, sc.stamp + 1);
         sc.cavity.clear();
         sc.boundary.clear();
         sc.stack.clear();
-        self.tets[t0 as usize].mark = conflict;
+        sc.marks[t0 as usize] = conflict;
         sc.cavity.push(t0);
         sc.stack.push(t0);
         while let Some(t) = sc.stack.pop() {
@@ -266,7 +270,7 @@ impl Delaunay3 {
                     true
                 } else {
                     let u = code >> 2;
-                    let m = self.tets[u as usize].mark;
+                    let m = sc.marks[u as usize];
                     if m == conflict {
                         false
                     } else if m == outside {
@@ -277,12 +281,12 @@ impl Delaunay3 {
                         p,
                         self.orig[ip as usize],
                     ) {
-                        self.tets[u as usize].mark = conflict;
+                        sc.marks[u as usize] = conflict;
                         sc.cavity.push(u);
                         sc.stack.push(u);
                         false
                     } else {
-                        self.tets[u as usize].mark = outside;
+                        sc.marks[u as usize] = outside;
                         true
                     }
                 };
@@ -309,15 +313,13 @@ impl Delaunay3 {
                 Some(t) => t,
                 None => {
                     self.tets.push(DEAD);
+                    sc.marks.push(0);
                     (self.tets.len() - 1) as u32
                 }
             };
             let i = i as usize;
-            self.tets[nt as usize] = Tet {
-                v,
-                n: [NONE; 4],
-                mark: 0,
-            };
+            self.tets[nt as usize] = Tet { v, n: [NONE; 4] };
+            sc.marks[nt as usize] = 0;
             self.tets[nt as usize].n[i] = code;
             if code != NONE {
                 self.tets[(code >> 2) as usize].n[(code & 3) as usize] = nt * 4 + i as u32;
@@ -367,30 +369,32 @@ impl Delaunay3 {
 /// Point every exact duplicate at the lowest index with the same coordinates, so which twin
 /// is kept does not depend on the insertion order.
 fn mark_duplicates(points: &[Point3], dup: &mut [u32]) {
-    let mut idx: Vec<u32> = (0..points.len() as u32).collect();
-    let key = |i: &u32| {
-        let p = points[*i as usize];
-        (
-            p[0].to_bits() ^ p[1].to_bits().rotate_left(21) ^ p[2].to_bits().rotate_left(42),
-            *i,
-        )
-    };
-    idx.sort_unstable_by_key(key);
+    // Sorting (hash, index) pairs keeps the comparisons in contiguous memory.
+    let mut keyed: Vec<(u64, u32)> = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let h =
+                p[0].to_bits() ^ p[1].to_bits().rotate_left(21) ^ p[2].to_bits().rotate_left(42);
+            (h, i as u32)
+        })
+        .collect();
+    keyed.sort_unstable();
     let mut k = 0;
-    while k < idx.len() {
+    while k < keyed.len() {
         let mut e = k + 1;
-        let h = key(&idx[k]).0;
-        while e < idx.len() && key(&idx[e]).0 == h {
+        while e < keyed.len() && keyed[e].0 == keyed[k].0 {
             e += 1;
         }
-        // Within one hash run (almost always a single point) compare coordinates exactly.
+        // Within one hash run (almost always a single point) compare coordinates exactly; the
+        // run is in increasing index order, so the lowest index is kept.
         for a in k..e {
-            let ia = idx[a] as usize;
+            let ia = keyed[a].1 as usize;
             if dup[ia] != NONE {
                 continue;
             }
             for b in a + 1..e {
-                let ib = idx[b] as usize;
+                let ib = keyed[b].1 as usize;
                 if dup[ib] == NONE && points[ib] == points[ia] {
                     dup[ib] = ia as u32;
                 }

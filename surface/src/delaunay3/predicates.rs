@@ -39,12 +39,61 @@ pub fn insphere(a: Point3, b: Point3, c3: Point3, d: Point3, e: Point3) -> f64 {
     robust::insphere(c(b), c(a), c(c3), c(d), c(e))
 }
 
+/// Shewchuk's first-stage error coefficient of `insphere` (`robust`'s `ISPERRBOUND_A`), with
+/// his ε = 2⁻⁵³.
+const ISPERRBOUND_A: f64 = (16.0 + 224.0 * EPS) * EPS;
+const EPS: f64 = f64::EPSILON / 2.0;
+
+/// [`insphere`] with a cheaper floating-point filter in front of `robust`'s.
+///
+/// Shewchuk's first stage evaluates the determinant and accepts its sign when
+/// |det| > ISPERRBOUND_A · permanent, the permanent costing about as much as the determinant.
+/// Here the permanent is bounded instead: each of its four lifted terms is at most
+/// 6·mx·my·mz · (mx² + my² + mz²), with m the largest |difference| per axis, so
+/// 24·mx·my·mz·(mx² + my² + mz²) (plus a relative 10⁻⁹ for its own rounding) bounds it and
+/// the same determinant, evaluated in the same order, is certain above that bound. Anything
+/// closer, and under- or overflowing bounds, goes to `robust::insphere` (exact).
+#[inline(always)]
+pub fn insphere_fast(a: Point3, b: Point3, c3: Point3, d: Point3, e: Point3) -> f64 {
+    // Shewchuk's argument order, as in [`insphere`]: (b, a, c, d, e).
+    let (pa, pb, pc, pd) = (b, a, c3, d);
+    let [aex, aey, aez] = [pa[0] - e[0], pa[1] - e[1], pa[2] - e[2]];
+    let [bex, bey, bez] = [pb[0] - e[0], pb[1] - e[1], pb[2] - e[2]];
+    let [cex, cey, cez] = [pc[0] - e[0], pc[1] - e[1], pc[2] - e[2]];
+    let [dex, dey, dez] = [pd[0] - e[0], pd[1] - e[1], pd[2] - e[2]];
+    let ab = aex * bey - bex * aey;
+    let bc = bex * cey - cex * bey;
+    let cd = cex * dey - dex * cey;
+    let da = dex * aey - aex * dey;
+    let ac = aex * cey - cex * aey;
+    let bd = bex * dey - dex * bey;
+    let abc = aez * bc - bez * ac + cez * ab;
+    let bcd = bez * cd - cez * bd + dez * bc;
+    let cda = cez * da + dez * ac + aez * cd;
+    let dab = dez * ab + aez * bd + bez * da;
+    let alift = aex * aex + aey * aey + aez * aez;
+    let blift = bex * bex + bey * bey + bez * bez;
+    let clift = cex * cex + cey * cey + cez * cez;
+    let dlift = dex * dex + dey * dey + dez * dez;
+    let det = (dlift * abc - clift * dab) + (blift * cda - alift * bcd);
+    let mx = aex.abs().max(bex.abs()).max(cex.abs().max(dex.abs()));
+    let my = aey.abs().max(bey.abs()).max(cey.abs().max(dey.abs()));
+    let mz = aez.abs().max(bez.abs()).max(cez.abs().max(dez.abs()));
+    let bound =
+        ISPERRBOUND_A * (24.0 * (1.0 + 1e-9)) * (mx * my * mz) * (mx * mx + my * my + mz * mz);
+    // A bound below the normal range may have lost its relative accuracy: no shortcut then.
+    if bound >= f64::MIN_POSITIVE / EPS && det.abs() > bound {
+        return det;
+    }
+    insphere(a, b, c3, d, e)
+}
+
 /// Perturbed in-sphere test: `true` when point `q` (perturbation rank `iq`) is inside the
 /// sphere of the positively oriented tetrahedron with corners `p`, whose ranks `rank()` gives
 /// (asked only on exact ties). Never undecided.
 #[inline]
 pub fn in_sphere_sos(p: [Point3; 4], rank: impl FnOnce() -> [u32; 4], q: Point3, iq: u32) -> bool {
-    let s = insphere(p[0], p[1], p[2], p[3], q);
+    let s = insphere_fast(p[0], p[1], p[2], p[3], q);
     if s != 0.0 {
         return s > 0.0;
     }
@@ -73,4 +122,42 @@ fn in_sphere_tie(p: [Point3; 4], t: [u32; 4], q: Point3, iq: u32) -> bool {
     // Unreachable for a non-flat tetrahedron: among the three most perturbed points at least
     // one replacement gives a non-zero orientation. Answer "outside" to stay total.
     false
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The filtered test gives robust's sign on random, lattice (exactly co-spherical) and
+    /// nearly co-spherical configurations.
+    #[test]
+    fn filtered_insphere_agrees_with_robust() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut near_ties = 0;
+        for k in 0..200_000 {
+            let mut p = [[0.0; 3]; 5];
+            for q in &mut p {
+                for c in q.iter_mut() {
+                    *c = match k % 3 {
+                        0 => rng.gen_range(-1.0..1.0),
+                        1 => rng.gen_range(-2i32..3) as f64,
+                        _ => rng.gen_range(-2i32..3) as f64 + rng.gen_range(-1e-13..1e-13),
+                    } * 1e3;
+                }
+            }
+            if orient(p[0], p[1], p[2], p[3]) <= 0.0 {
+                p.swap(0, 1);
+            }
+            let fast = insphere_fast(p[0], p[1], p[2], p[3], p[4]);
+            let exact = insphere(p[0], p[1], p[2], p[3], p[4]);
+            assert_eq!(fast.signum(), exact.signum(), "{p:?}");
+            assert_eq!(fast == 0.0, exact == 0.0, "{p:?}");
+            near_ties += usize::from(exact.abs() < 1e-3);
+        }
+        assert!(
+            near_ties > 1000,
+            "too few near-degenerate cases: {near_ties}"
+        );
+    }
 }
