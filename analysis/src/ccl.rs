@@ -9,11 +9,14 @@
 //! 2. build one `kiddo` immutable kd-tree over the sorted points (f32 coordinates relative to
 //!    the bounding box: it only proposes candidates, with a margin for their rounding);
 //! 3. split the index range into blocks (a few per rayon thread); each thread walks its block
-//!    in groups of eight consecutive particles, runs one kd-tree radius query per group (its
-//!    bounding sphere grown by the link length) and tests the candidates against each member;
-//!    links whose both ends are in the block are unioned in the thread's own slice of the
-//!    global union–find (union by rank, path compression), links that leave the block are
-//!    collected;
+//!    in groups of eight consecutive particles: it first links the group's own pairs, then runs
+//!    one kd-tree radius query per group (its bounding sphere grown by the link length) and
+//!    tests the candidates beyond the group against its members. Links whose both ends are in
+//!    the block are unioned in the thread's own slice of the global union–find (union by rank,
+//!    path compression), links that leave the block are collected. Once a group is one set, a
+//!    candidate already in that set is skipped without a distance test and any other candidate
+//!    stops at its first link (a spanning forest is all the components need): inside a droplet
+//!    most candidates were joined by an earlier group;
 //! 4. union the collected cross-block links sequentially, then number the components.
 //!
 //! Periodic axes: a group within reach of a periodic face also queries the tree at its image

@@ -41,6 +41,26 @@ fn random_clouds_match_brute_force_2d() {
     }
 }
 
+/// Dense jittered lattice droplets whose surfaces come within about one link of each other:
+/// the regime of the fast path's shortcuts (groups that are one set, candidates skipped or
+/// stopping at their first link, links between blocks), against the brute-force twin.
+#[test]
+fn dense_jittered_droplets_match_brute_force() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let mut cloud = Cloud::default();
+    for b in 0..8 {
+        let c = [(b % 4) as f64 * 7.4, (b / 4) as f64 * 8.4, 0.1 * b as f64];
+        let ball = lattice_ball(c, 3.6, 1.0, true);
+        for i in 0..ball.len() {
+            let mut j = || rng.gen_range(-0.2..0.2);
+            cloud.push([ball.x[i] + j(), ball.y[i] + j(), ball.z[i] + j()]);
+        }
+    }
+    let n = check_against_brute(&cloud, Dim::Three, &params(1.5));
+    assert!(n > 1 && n < 8, "some droplets bridged, not all: {n}");
+}
+
 #[test]
 fn random_periodic_clouds_match_brute_force() {
     let periodic = Periodic {
