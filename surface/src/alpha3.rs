@@ -13,6 +13,7 @@ use crate::delaunay3::Delaunay3;
 use crate::mesh::Mesh;
 use crate::real::{cross, dot, norm2, sub, Point3, Real};
 use crate::{Error, Result};
+use rayon::prelude::*;
 
 /// Parameters of the α-shape.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -82,9 +83,12 @@ pub fn tet_circumsphere(d: &Delaunay3, t: usize) -> (Point3, Real) {
 }
 
 /// Kept flag of every tetrahedron slot: finite, live and circumradius ≤ `alpha_abs`.
+/// Parallel over slots, so a thread whose blocks are done helps with the last ones.
 pub fn kept_tets(d: &Delaunay3, alpha_abs: Real) -> Vec<bool> {
     let a2 = alpha_abs * alpha_abs;
     (0..d.num_slots())
+        .into_par_iter()
+        .with_min_len(4096)
         .map(|t| d.is_live(t) && d.is_finite(t) && tet_circumsphere(d, t).1 <= a2)
         .collect()
 }
@@ -137,6 +141,6 @@ pub fn alpha_shape_3d(points: &[Point3], params: &AlphaParams) -> Result<Mesh> {
         crate::blocks::block_facets(points, alpha_abs, blocks, params.blocks == 0)?
     };
     let mut facets: Vec<[u32; 3]> = facets.into_iter().map(crate::mesh::canonical).collect();
-    facets.sort_unstable();
+    facets.par_sort_unstable();
     Ok(Mesh::from_indexed(points, &facets))
 }
