@@ -66,7 +66,8 @@ impl Overlays for ComputedOverlays {
             ),
         }
         .map_err(|e| e.to_string())?;
-        Ok(Some(surface_mesh(&mesh, liquid.velocity.as_deref())))
+        let speeds = source_speeds(&mesh, liquid.velocity.as_deref());
+        Ok(Some(surface_mesh(&mesh, speeds)))
     }
 
     fn droplets(
@@ -101,11 +102,10 @@ impl Overlays for ComputedOverlays {
     }
 }
 
-/// The viewer's mesh of a surface: f32 positions, vertex normals, and the speed of the source
-/// particle at each vertex of an α-shape (iso-surface vertices have no source particle).
-fn surface_mesh(mesh: &Mesh, velocity: Option<&[[f64; 3]]>) -> SurfaceMesh {
-    let to_f32 = |p: &[f64; 3]| [p[0] as f32, p[1] as f32, p[2] as f32];
-    let speeds = match velocity {
+/// The speed of the source particle at each vertex of an α-shape (empty for iso-surfaces,
+/// whose vertices have no source particle).
+fn source_speeds(mesh: &Mesh, velocity: Option<&[[f64; 3]]>) -> Vec<f32> {
+    match velocity {
         Some(v) if mesh.source.len() == mesh.vertices.len() => mesh
             .source
             .iter()
@@ -115,7 +115,13 @@ fn surface_mesh(mesh: &Mesh, velocity: Option<&[[f64; 3]]>) -> SurfaceMesh {
             })
             .collect(),
         _ => Vec::new(),
-    };
+    }
+}
+
+/// The viewer's mesh of a surface: f32 positions, vertex normals and per-vertex speeds (empty:
+/// one colour).
+pub(crate) fn surface_mesh(mesh: &Mesh, speeds: Vec<f32>) -> SurfaceMesh {
+    let to_f32 = |p: &[f64; 3]| [p[0] as f32, p[1] as f32, p[2] as f32];
     SurfaceMesh {
         positions: mesh.vertices.iter().map(to_f32).collect(),
         triangles: mesh.triangles.clone(),

@@ -5,7 +5,8 @@
 //! liquid surface and droplets per step, and scalar series of droplet count, Sauter diameter
 //! and liquid volume. It computes nothing physical itself: surfaces and droplets come through
 //! the [`Overlays`] trait; [`ComputedOverlays`] implements it with `sph-surface` (α-shape or
-//! iso-surface) and `sph-analysis` (droplet labelling).
+//! iso-surface) and `sph-analysis` (droplet labelling); [`FileOverlays`] reads the meshes and the
+//! droplet table those tools already wrote (PLY per step, CSV) instead.
 //!
 //! Entry point: [`record`] with [`RecordParams`]. Entity and timeline names are in [`entity`]
 //! and [`timeline`].
@@ -13,6 +14,7 @@
 mod colormap;
 mod computed;
 mod error;
+mod files;
 mod overlay;
 mod particles;
 mod record;
@@ -20,6 +22,7 @@ mod record;
 pub use colormap::ColorScale;
 pub use computed::{ComputedOverlays, SurfaceKind};
 pub use error::{Error, Result};
+pub use files::{mesh_path, read_surface, DropletTable, FileOverlays};
 pub use overlay::{sauter_diameter, DropletMarker, NoOverlays, Overlays, SurfaceMesh};
 pub use particles::{read_step_particles, ParticleSelection, Slab, StepParticles};
 pub use record::{entity, record, timeline, RecordParams, RecordSummary};

@@ -6,7 +6,9 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use sph_viewer::{record, ComputedOverlays, RecordParams, Slab, SurfaceKind};
+use sph_viewer::{
+    record, ComputedOverlays, DropletTable, FileOverlays, RecordParams, Slab, SurfaceKind,
+};
 
 #[derive(Parser)]
 #[command(
@@ -70,6 +72,13 @@ struct RecordArgs {
     /// Leave out the droplets and their series.
     #[arg(long)]
     no_droplets: bool,
+    /// Read the surfaces from these PLY files (`sph-surface alpha ... --output` pattern with
+    /// `{step}`) instead of computing them.
+    #[arg(long, conflicts_with = "surface")]
+    meshes: Option<String>,
+    /// Read the droplets from this `sph-analysis droplets` CSV instead of labelling them.
+    #[arg(long, conflicts_with = "no_droplets")]
+    droplets: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -128,13 +137,29 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         ProgressStyle::with_template("record {bar:30} {pos}/{len} steps {elapsed}")
             .expect("a valid template"),
     );
-    let mut overlays = ComputedOverlays {
-        surface: match args.surface {
-            SurfaceArg::Alpha => SurfaceKind::Alpha { alpha: args.alpha },
-            SurfaceArg::Iso => SurfaceKind::Iso { cell: args.cell },
-            SurfaceArg::None => SurfaceKind::None,
+    if let Some(p) = &args.meshes {
+        anyhow::ensure!(
+            p.contains("{step}"),
+            "--meshes `{p}` must contain `{{step}}`"
+        );
+    }
+    let droplets = args
+        .droplets
+        .as_deref()
+        .map(DropletTable::read)
+        .transpose()
+        .map_err(anyhow::Error::msg)?;
+    let mut overlays = FileOverlays {
+        meshes: args.meshes,
+        droplets,
+        fallback: ComputedOverlays {
+            surface: match args.surface {
+                SurfaceArg::Alpha => SurfaceKind::Alpha { alpha: args.alpha },
+                SurfaceArg::Iso => SurfaceKind::Iso { cell: args.cell },
+                SurfaceArg::None => SurfaceKind::None,
+            },
+            droplet_link: (!args.no_droplets).then_some(args.link),
         },
-        droplet_link: (!args.no_droplets).then_some(args.link),
     };
     let summary = record(&params, &mut overlays, &mut |done, total| {
         bar.set_length(total as u64);
