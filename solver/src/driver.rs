@@ -171,7 +171,12 @@ pub fn simulation_from_case<const D: usize, K: Kernel<D>>(
             ));
         }
     }
-    Ok(Simulation::new(
+    let surface = crate::physics::surface_tension::SurfaceTension::new(
+        &domain.phases,
+        crate::case::multiphase::surface_tension_table(case),
+        &crate::case::multiphase::contact_angles(case),
+    );
+    let mut sim = Simulation::new(
         kernel,
         grid,
         domain.phases,
@@ -181,7 +186,9 @@ pub fn simulation_from_case<const D: usize, K: Kernel<D>>(
         parts,
         time,
         step,
-    ))
+    );
+    sim.surface = surface;
+    Ok(sim)
 }
 
 fn boxed<const D: usize, K: Kernel<D>>(

@@ -178,6 +178,9 @@ pub fn build_domain<const D: usize>(case: &Case) -> Result<Domain<D>, CaseError>
                 Some(VelocitySpec::TaylorGreen { amplitude, length }) => {
                     taylor_green(&p3, *amplitude, *length)
                 }
+                Some(VelocitySpec::Strain { centre, rate }) => {
+                    [rate * (p3[0] - centre[0]), -rate * (p3[1] - centre[1]), 0.0]
+                }
                 Some(VelocitySpec::Random { amplitude, .. }) => {
                     let rng = rngs[r]
                         .as_mut()
@@ -255,6 +258,7 @@ fn derive_sound_speeds<const D: usize>(
         }
         let c = (10.0 * u)
             .max(10.0 * u_gravity)
+            .max(10.0 * super::multiphase::capillary_velocity(case))
             .max(spec.viscosity / (spec.rest_density * h));
         if !(c > 0.0) {
             return Err(case.invalid(

@@ -26,6 +26,8 @@ pub enum Shape {
     },
     /// Sphere (3D).
     Sphere { centre: [Real; 3], radius: Real },
+    /// Disc (2D).
+    Circle { centre: [Real; 2], radius: Real },
     /// Polygon in the xy plane extruded from `z_min` to `z_max` (3D).
     ExtrudedPolygon {
         points: Vec<[Real; 2]>,
@@ -74,6 +76,7 @@ impl Shape {
             Shape::Polygon { .. } => "polygon",
             Shape::Cylinder { .. } => "cylinder",
             Shape::Sphere { .. } => "sphere",
+            Shape::Circle { .. } => "circle",
             Shape::ExtrudedPolygon { .. } => "extruded-polygon",
         }
     }
@@ -123,6 +126,14 @@ impl Shape {
                     return fail("radius", "radius must be > 0".into());
                 }
             }
+            Shape::Circle { radius, .. } => {
+                if dimension != 2 {
+                    return fail("type", "circle is a 2D shape (use sphere in 3D)".into());
+                }
+                if !(*radius > 0.0) {
+                    return fail("radius", "radius must be > 0".into());
+                }
+            }
             Shape::ExtrudedPolygon {
                 points,
                 z_min,
@@ -160,6 +171,9 @@ impl Shape {
             Shape::Sphere { centre, radius } => {
                 let d: Real = (0..3).map(|k| (p[k] - centre[k]).powi(2)).sum();
                 d.sqrt() - radius
+            }
+            Shape::Circle { centre, radius } => {
+                ((p[0] - centre[0]).powi(2) + (p[1] - centre[1]).powi(2)).sqrt() - radius
             }
             Shape::Cylinder { start, end, radius } => {
                 let a: [Real; 3] = std::array::from_fn(|k| end[k] - start[k]);

@@ -28,6 +28,7 @@
 
 mod domain;
 pub mod geometry;
+pub mod multiphase;
 
 pub use domain::{build_domain, lattice_sigma, Domain};
 
@@ -122,6 +123,8 @@ pub struct PhysicsSpec {
     #[serde(default)]
     pub artificial_viscosity: Real,
     pub reference_velocity: Option<Real>,
+    /// Length scale L of the capillary velocity √(σ/(ρ L)) in the derived sound speeds.
+    pub capillary_length: Option<Real>,
 }
 
 fn d025() -> Real {
@@ -207,6 +210,12 @@ pub enum VelocitySpec {
         amplitude: Real,
         seed: u64,
     },
+    /// Planar strain about `centre`: u = rate (x − x_c), v = −rate (y − y_c) (divergence-free;
+    /// the mode-2 start of an oscillating droplet).
+    Strain {
+        centre: Vec<Real>,
+        rate: Real,
+    },
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -257,6 +266,14 @@ pub struct Case {
     pub fluids: Vec<FluidSpec>,
     #[serde(default, rename = "wall")]
     pub walls: Vec<WallSpec>,
+    #[serde(default, rename = "surface_tension")]
+    pub surface_tension: Vec<multiphase::SurfaceTensionSpec>,
+    #[serde(default, rename = "wetting")]
+    pub wetting: Vec<multiphase::WettingSpec>,
+    #[serde(default, rename = "inlet")]
+    pub inlets: Vec<multiphase::InletSpec>,
+    #[serde(default, rename = "outlet")]
+    pub outlets: Vec<multiphase::OutletSpec>,
     /// The file text (stored in every output file), and where it came from.
     #[serde(skip)]
     pub source_text: String,
@@ -472,6 +489,12 @@ impl Case {
                         self.invalid(format!("fluid[{k}].velocity.amplitude"), "must be ≥ 0")
                     );
                 }
+                Some(VelocitySpec::Strain { centre, .. }) if centre.len() != dim => {
+                    return Err(self.invalid(
+                        format!("fluid[{k}].velocity.centre"),
+                        format!("needs {dim} components"),
+                    ));
+                }
                 _ => {}
             }
         }
@@ -491,7 +514,7 @@ impl Case {
                 }
             }
         }
-        Ok(())
+        self.check_multiphase()
     }
 }
 

@@ -1,10 +1,12 @@
 //! The physics passes of a step (DESIGN.md §3), each a loop over the pair lists or the particles:
 //! number density ([`density`]), equation of state ([`eos`]), the generalized wall boundary
-//! condition ([`walls`]), momentum ([`forces`]) and the time-step limits ([`timestep`]).
+//! condition ([`walls`]), momentum ([`forces`]), surface tension and wetting
+//! ([`surface_tension`]) and the time-step limits ([`timestep`]).
 
 pub mod density;
 pub mod eos;
 pub mod forces;
+pub mod surface_tension;
 pub mod timestep;
 pub mod walls;
 

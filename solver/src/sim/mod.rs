@@ -29,6 +29,7 @@ use crate::particles::{Particles, PhaseTable};
 use crate::physics::density::number_density;
 use crate::physics::eos::{tait_table, Tait};
 use crate::physics::forces::{pair_forces, pair_viscosity_table, ForceFactors};
+use crate::physics::surface_tension::SurfaceTension;
 use crate::physics::timestep::{time_step, Limit, TimeStepFactors};
 use crate::physics::walls::{wall_boundary, WallSums};
 use crate::physics::PhysicsParams;
@@ -92,6 +93,8 @@ pub struct Simulation<const D: usize, K: Kernel<D>> {
     pub time: Real,
     pub step: u64,
     pub timers: Timers,
+    /// Surface tension and wetting (inactive unless the case gives coefficients).
+    pub surface: SurfaceTension<D>,
     tait: Vec<Tait>,
     eta_pair: Vec<Real>,
     stencils: Stencils<D>,
@@ -126,6 +129,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             time,
             step,
             timers: Timers::default(),
+            surface: SurfaceTension::default(),
             tait,
             eta_pair,
             stencils: Stencils::default(),
@@ -174,7 +178,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             &self.phases,
             self.max_speed(),
             norm(&self.physics.body_acceleration),
-            0.0,
+            self.surface.dt_coefficient(),
         )
     }
 
@@ -313,6 +317,20 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             self.physics.gradient_scale,
             &mut parts.acc,
         );
+        if self.surface.is_active() {
+            self.surface.add_forces(
+                &self.kernel,
+                &ws.pairs,
+                &parts.pos,
+                &parts.phase,
+                &parts.sigma,
+                &parts.rho,
+                parts.n_real,
+                &parts.ghost_source,
+                self.physics.gradient_scale,
+                &mut parts.acc,
+            );
+        }
         let mut bad = None;
         for i in 0..parts.len() {
             if i < parts.n_real && ws.flags[i] & OWNED_FLUID != 0 {

@@ -6,6 +6,7 @@
 //! `docs/validation/README.md` with one PNG per case.
 
 pub mod cases;
+pub mod multiphase;
 mod plot;
 mod report;
 

@@ -1,0 +1,286 @@
+//! Continuum surface force (CSF) with a reproducing-divergence curvature (Adami, Hu & Adams
+//! 2010, JCP 229) and the static contact angle at walls (the idea of Wieth et al. 2014).
+//!
+//! The exact scheme, per step, after the pressures are known:
+//!
+//! 1. **Colour gradients** (one pair loop). The colour of particle j seen from particle i is
+//!    c_j = 1 if j is a fluid of another phase than i, else 0 (walls count as i's own phase, so
+//!    they create no interface). With volumes V = 1/σ (number density) and ∇_i W_ij = F r_ij:
+//!    - the *force gradient* g_i = (M⁻¹/V_i) Σ_j σ_ab (V_i² + V_j²) c̃_ij ∇_i W_ij, with the
+//!      density-weighted interface colour c̃_ij = ρ_i / (ρ_i + ρ_j) of Adami et al. and σ_ab
+//!      the coefficient of the phase pair (so several phase pairs are summed into one vector;
+//!      exact for two phases). At density ratio 770 the weighting puts the whole jump on the
+//!      heavy phase (gas particles get 1/771 of it), which keeps light particles from being
+//!      flung; at ratio 1 each side carries half;
+//!    - the *geometric gradient* n_i = Σ_j V_j c_j ∇_i W_ij, whose direction is the interface
+//!      normal pointing out of i's phase;
+//!    - the *wall gradient* w_i = Σ_{j wall} V_j ∇_i W_ij (points into the wall).
+//! 2. **Resolved normals.** A particle's unit normal n̂_i = n_i / |n_i| is used only where
+//!    |n_i| h > ε (ε = [`NORMAL_THRESHOLD`]); elsewhere the particle gets no surface force and
+//!    does not enter the curvature sums, so bulk particles (n_i = 0 exactly) and particles at the
+//!    rim of the interface band with noisy directions get no spurious force.
+//! 3. **Wetting.** A resolved particle with wall neighbours (|w_i| h > ε) whose phase has a
+//!    static contact angle θ gets its normal replaced by n̂ = n̂_w cos θ + t̂ sin θ, with the wall
+//!    normal n̂_w = −w_i/|w_i| (out of the wall) and t̂ the unit projection of the uncorrected n̂
+//!    on the wall plane (the direction along the wall away from the phase). The curvature of the
+//!    corrected normals then bends the interface until it meets the wall at θ; surface tension
+//!    does the rest, as in Wieth et al.
+//! 4. **Curvature** by the reproducing divergence over resolved neighbours:
+//!    κ_i = ∇·n̂_i = D Σ_j (n̂_i − s_ij n̂_j)·∇_i W_ij V_j / Σ_j r_ij·∇_i W_ij V_j, with
+//!    s_ij = +1 for the same phase and −1 across the interface (the other phase's normals point
+//!    the other way). The denominator makes the divergence exact for linear normal fields even
+//!    with the truncated support at the interface.
+//! 5. **Force** F_i = −κ_i g_i V_i (per particle; acceleration F_i / m_i), pointing towards the
+//!    centre of curvature on both sides.
+//!
+//! Δt: the surface-tension limit of [`crate::physics::timestep`] is C_st √(ρ h³/(2πσ)) with ρ the
+//! phase density; Brackbill's capillary limit uses the mean density of the pair, so
+//! [`SurfaceTension::dt_coefficient`] hands it σ_eff = max_ab σ_ab ρ_min / ρ̄_ab, which makes
+//! the limit of the lightest phase equal to √(ρ̄_ab h³/(2πσ_ab)) of the critical pair.
+
+use crate::kernel::Kernel;
+use crate::math::{dot, norm, Real, Vector};
+use crate::pairs::PairList;
+use crate::particles::PhaseTable;
+
+/// |∇c| h below which an interface normal is not resolved.
+pub const NORMAL_THRESHOLD: Real = 0.05;
+
+/// Surface-tension coefficients, contact angles and the per-step scratch.
+#[derive(Clone, Debug, Default)]
+pub struct SurfaceTension<const D: usize> {
+    n_phases: usize,
+    /// σ of each ordered phase-slot pair (n × n).
+    coefficient: Vec<Real>,
+    /// (cos θ, sin θ) of each phase slot with a contact angle.
+    contact: Vec<Option<(Real, Real)>>,
+    is_fluid: Vec<bool>,
+    dt_sigma: Real,
+    force_grad: Vec<Vector<D>>,
+    normal: Vec<Vector<D>>,
+    wall_grad: Vec<Vector<D>>,
+    resolved: Vec<bool>,
+    numerator: Vec<Real>,
+    denominator: Vec<Real>,
+    curvature: Vec<Real>,
+}
+
+impl<const D: usize> SurfaceTension<D> {
+    /// From the σ table (n × n over phase slots) and the contact angles (radians) per slot.
+    pub fn new(phases: &PhaseTable, coefficient: Vec<Real>, angles: &[Option<Real>]) -> Self {
+        let n = phases.phases.len();
+        assert_eq!(
+            coefficient.len(),
+            n * n,
+            "σ table does not match the phases"
+        );
+        let mut dt_sigma: Real = 0.0;
+        let rho_min = phases
+            .fluids()
+            .map(|(_, p)| p.rest_density)
+            .fold(Real::INFINITY, Real::min);
+        for (a, pa) in phases.fluids() {
+            for (b, pb) in phases.fluids() {
+                let s = coefficient[a as usize * n + b as usize];
+                if s > 0.0 {
+                    let mean = 0.5 * (pa.rest_density + pb.rest_density);
+                    dt_sigma = dt_sigma.max(s * rho_min / mean);
+                }
+            }
+        }
+        SurfaceTension {
+            n_phases: n,
+            coefficient,
+            contact: (0..n)
+                .map(|k| angles.get(k).copied().flatten().map(|t| (t.cos(), t.sin())))
+                .collect(),
+            is_fluid: phases.phases.iter().map(|p| p.is_fluid()).collect(),
+            dt_sigma,
+            ..Default::default()
+        }
+    }
+
+    /// Does any phase pair carry surface tension?
+    pub fn is_active(&self) -> bool {
+        self.coefficient.iter().any(|&s| s > 0.0)
+    }
+
+    /// The σ to feed the time-step limit (see the module doc).
+    pub fn dt_coefficient(&self) -> Real {
+        self.dt_sigma
+    }
+
+    /// Curvature of every particle from the last [`SurfaceTension::add_forces`] (0 where the
+    /// normal is not resolved).
+    pub fn curvature(&self) -> &[Real] {
+        &self.curvature
+    }
+
+    /// Unit interface normals of the last pass (zero where not resolved).
+    pub fn normals(&self) -> &[Vector<D>] {
+        &self.normal
+    }
+
+    /// Add the surface-tension force of every owned fluid particle to `force` (a force, not yet
+    /// divided by the mass). `sigma` is the number density, `rho` the density; ghosts
+    /// (`n_real..`) image `ghost_source`.
+    pub fn add_forces<K: Kernel<D>>(
+        &mut self,
+        kernel: &K,
+        pairs: &PairList,
+        pos: &[Vector<D>],
+        phase: &[u8],
+        sigma: &[Real],
+        rho: &[Real],
+        n_real: usize,
+        ghost_source: &[u32],
+        gradient_scale: Real,
+        force: &mut [Vector<D>],
+    ) {
+        let n = pos.len();
+        self.gradients(kernel, pairs, pos, phase, sigma, rho, n);
+        let h = kernel.h();
+        for i in 0..n_real {
+            let ph = phase[i] as usize;
+            let m = norm(&self.normal[i]);
+            self.resolved[i] = self.is_fluid[ph] && m * h > NORMAL_THRESHOLD;
+            if !self.resolved[i] {
+                self.normal[i] = [0.0; D];
+                continue;
+            }
+            let mut nh: Vector<D> = std::array::from_fn(|d| self.normal[i][d] / m);
+            let wm = norm(&self.wall_grad[i]);
+            if let (Some((c, s)), true) = (self.contact[ph], wm * h > NORMAL_THRESHOLD) {
+                let nw: Vector<D> = std::array::from_fn(|d| -self.wall_grad[i][d] / wm);
+                let along = dot(&nh, &nw);
+                let t: Vector<D> = std::array::from_fn(|d| nh[d] - along * nw[d]);
+                let tm = norm(&t);
+                if tm > 1e-9 {
+                    nh = std::array::from_fn(|d| c * nw[d] + s * t[d] / tm);
+                }
+            }
+            self.normal[i] = nh;
+        }
+        for (k, &src) in ghost_source.iter().enumerate() {
+            let (g, s) = (n_real + k, src as usize);
+            self.normal[g] = self.normal[s];
+            self.resolved[g] = self.resolved[s];
+        }
+        self.divergence(kernel, pairs, pos, phase, sigma);
+        for i in 0..n_real {
+            if !self.resolved[i] || self.denominator[i] >= 0.0 {
+                self.curvature[i] = 0.0;
+                continue;
+            }
+            let kappa = D as Real * self.numerator[i] / self.denominator[i];
+            self.curvature[i] = kappa;
+            let scale = -kappa * gradient_scale / sigma[i];
+            for d in 0..D {
+                force[i][d] += scale * self.force_grad[i][d];
+            }
+        }
+    }
+
+    /// Step 1 of the module doc.
+    fn gradients<K: Kernel<D>>(
+        &mut self,
+        kernel: &K,
+        pairs: &PairList,
+        pos: &[Vector<D>],
+        phase: &[u8],
+        sigma: &[Real],
+        rho: &[Real],
+        n: usize,
+    ) {
+        for v in [&mut self.force_grad, &mut self.normal, &mut self.wall_grad] {
+            v.clear();
+            v.resize(n, [0.0; D]);
+        }
+        self.resolved.clear();
+        self.resolved.resize(n, false);
+        self.curvature.clear();
+        self.curvature.resize(n, 0.0);
+        let np = self.n_phases;
+        for &[i, j] in &pairs.fluid {
+            let (i, j) = (i as usize, j as usize);
+            let (pi, pj) = (phase[i] as usize, phase[j] as usize);
+            if pi == pj {
+                continue;
+            }
+            let r: Vector<D> = std::array::from_fn(|d| pos[i][d] - pos[j][d]);
+            let f = kernel.grad_factor(norm(&r));
+            let (vi, vj) = (1.0 / sigma[i], 1.0 / sigma[j]);
+            match (self.is_fluid[pi], self.is_fluid[pj]) {
+                (true, true) => {
+                    let s = self.coefficient[pi * np + pj];
+                    let v2 = vi * vi + vj * vj;
+                    let rs = rho[i] + rho[j];
+                    let gi = s * v2 / vi * rho[i] / rs * f;
+                    let ni = vj * f;
+                    for d in 0..D {
+                        self.force_grad[i][d] += gi * r[d];
+                        self.normal[i][d] += ni * r[d];
+                    }
+                    if pairs.symmetric {
+                        let gj = s * v2 / vj * rho[j] / rs * f;
+                        let nj = vi * f;
+                        for d in 0..D {
+                            self.force_grad[j][d] -= gj * r[d];
+                            self.normal[j][d] -= nj * r[d];
+                        }
+                    }
+                }
+                (true, false) => {
+                    for d in 0..D {
+                        self.wall_grad[i][d] += vj * f * r[d];
+                    }
+                }
+                (false, true) if pairs.symmetric => {
+                    for d in 0..D {
+                        self.wall_grad[j][d] -= vi * f * r[d];
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// Step 4 of the module doc: numerator and denominator of the reproducing divergence.
+    fn divergence<K: Kernel<D>>(
+        &mut self,
+        kernel: &K,
+        pairs: &PairList,
+        pos: &[Vector<D>],
+        phase: &[u8],
+        sigma: &[Real],
+    ) {
+        let n = pos.len();
+        for v in [&mut self.numerator, &mut self.denominator] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+        for &[i, j] in &pairs.fluid {
+            let (i, j) = (i as usize, j as usize);
+            if !(self.resolved[i] && self.resolved[j]) {
+                continue;
+            }
+            let s = if phase[i] == phase[j] { 1.0 } else { -1.0 };
+            let r: Vector<D> = std::array::from_fn(|d| pos[i][d] - pos[j][d]);
+            let r2 = dot(&r, &r);
+            let f = kernel.grad_factor(r2.sqrt());
+            let (ni, nj) = (&self.normal[i], &self.normal[j]);
+            let mut dn = 0.0;
+            for d in 0..D {
+                dn += (ni[d] - s * nj[d]) * r[d];
+            }
+            let (vi, vj) = (1.0 / sigma[i], 1.0 / sigma[j]);
+            self.numerator[i] += vj * f * dn;
+            self.denominator[i] += vj * f * r2;
+            if pairs.symmetric {
+                // (n̂_j − s n̂_i)·(−r) = s (n̂_i − s n̂_j)·r for s = ±1.
+                self.numerator[j] += vi * f * s * dn;
+                self.denominator[j] += vi * f * r2;
+            }
+        }
+    }
+}

@@ -1,0 +1,396 @@
+//! Validation cases of the multiphase physics (issue 4 §6): static droplet (Laplace jump,
+//! spurious currents), square droplet relaxing to a circle, oscillating droplet (Lamb's mode-2
+//! period), and the permeable channel (mass balance, outlet profile).
+
+use super::cases::ValidationError;
+use super::{Check, Measurement, Plot, Series, Unit};
+use crate::case::Case;
+use crate::driver::simulation_from_case;
+use crate::kernel::{Kernel, Wendland};
+use crate::math::{norm, Real, Vector};
+use crate::sim::Simulation;
+use std::f64::consts::PI;
+use std::time::Instant;
+
+type Sim<const D: usize> = Simulation<D, Wendland>;
+
+fn blow_up(case: &Case) -> impl Fn(crate::sim::BlowUp) -> ValidationError + '_ {
+    move |b| ValidationError::BlowUp {
+        case: case.name.clone(),
+        blow_up: b,
+    }
+}
+
+fn start<const D: usize>(case: &Case) -> Result<Sim<D>, ValidationError> {
+    let mut sim = simulation_from_case::<D, Wendland>(case, None)?;
+    sim.initialize().map_err(blow_up(case))?;
+    Ok(sim)
+}
+
+fn advance<const D: usize>(
+    sim: &mut Sim<D>,
+    case: &Case,
+    t_end: Real,
+    mut each: impl FnMut(&Sim<D>),
+) -> Result<(), ValidationError> {
+    while sim.time < t_end {
+        sim.step().map_err(blow_up(case))?;
+        each(sim);
+    }
+    Ok(())
+}
+
+/// The liquid phase slot (1) and the coefficient σ of the first surface-tension pair.
+fn surface_tension_of(case: &Case) -> Real {
+    case.surface_tension.first().map_or(0.0, |s| s.coefficient)
+}
+
+fn liquid<const D: usize>(sim: &Sim<D>, i: usize) -> bool {
+    sim.phases.get(sim.parts.phase[i]).kind == crate::particles::PhaseKind::Liquid
+}
+
+/// Mass-weighted centre of the liquid.
+fn liquid_centre<const D: usize>(sim: &Sim<D>) -> Vector<D> {
+    let mut c = [0.0; D];
+    let mut m = 0.0;
+    for i in 0..sim.parts.n_real {
+        if liquid(sim, i) {
+            for d in 0..D {
+                c[d] += sim.parts.mass[i] * sim.parts.pos[i][d];
+            }
+            m += sim.parts.mass[i];
+        }
+    }
+    std::array::from_fn(|d| c[d] / m)
+}
+
+/// Shortest periodic offset of `x` from `c`.
+fn offset<const D: usize>(sim: &Sim<D>, x: &Vector<D>, c: &Vector<D>) -> Vector<D> {
+    std::array::from_fn(|d| {
+        let mut v = x[d] - c[d];
+        if sim.grid.periodic[d] {
+            let l = sim.grid.length[d];
+            v -= l * (v / l).round();
+        }
+        v
+    })
+}
+
+fn max_fluid_speed<const D: usize>(sim: &Sim<D>) -> Real {
+    sim.max_speed()
+}
+
+/// Static droplet: the mean pressure inside (r < R − 3h) minus outside (r > R + 3h) against
+/// σ (D − 1)/R (bar 5 % in 2D, 10 % in 3D), and the largest speed after the run as
+/// Ca = η u_max / σ (goal 1e-3).
+pub fn static_droplet<const D: usize>(case: &Case) -> Result<Measurement, ValidationError> {
+    let t0 = Instant::now();
+    let mut sim = start::<D>(case)?;
+    let sigma = surface_tension_of(case);
+    let radius = drop_radius(case);
+    let eta = case.phases.iter().map(|p| p.viscosity).fold(0.0, Real::max);
+    let mut history = Vec::new();
+    advance(&mut sim, case, case.time.end_time, |s| {
+        if s.step % 20 == 0 {
+            history.push((s.time, eta * max_fluid_speed(s) / sigma));
+        }
+    })?;
+    let expected = sigma * (D as Real - 1.0) / radius;
+    let jump = laplace_jump(&sim, radius);
+    let ca = eta * max_fluid_speed(&sim) / sigma;
+    let (bar, label) = if D == 2 {
+        (0.05, "σ/R")
+    } else {
+        (0.10, "2σ/R")
+    };
+    Ok(Measurement {
+        case: case.name.clone(),
+        checks: vec![
+            Check {
+                quantity: format!(
+                    "|Δp − {label}| / ({label}), Δp = {jump:.4} (mean p for r < R − 3h minus r > R + 3h)"
+                ),
+                reference: format!("Laplace {label} = {expected:.4}"),
+                bar,
+                measured: (jump - expected).abs() / expected,
+                unit: Unit::Percent,
+            },
+            Check {
+                quantity: "spurious currents Ca = η u_max / σ at the end".into(),
+                reference: "0 (goal < 1e-3)".into(),
+                bar: 1e-3,
+                measured: ca,
+                unit: Unit::Relative,
+            },
+        ],
+        resolution: format!(
+            "dx = {:e}, R/dx = {:.1}, {} fluid particles",
+            case.dx,
+            radius / case.dx,
+            sim.fluid_count()
+        ),
+        wall_seconds: t0.elapsed().as_secs_f64(),
+        plot: Some(Plot {
+            title: format!("{}: spurious currents", case.name),
+            x_label: "time".into(),
+            y_label: "Ca = η u_max / σ".into(),
+            series: vec![Series {
+                label: "simulation".into(),
+                points: history,
+                markers: false,
+            }],
+        }),
+    })
+}
+
+/// The radius of the first circle/sphere fluid region of the case.
+fn drop_radius(case: &Case) -> Real {
+    use crate::case::geometry::Shape;
+    case.fluids
+        .iter()
+        .find_map(|f| match &f.shape {
+            Shape::Circle { radius, .. } | Shape::Sphere { radius, .. } => Some(*radius),
+            _ => None,
+        })
+        .unwrap_or(Real::NAN)
+}
+
+/// Mean p inside r < R − 3h minus mean p outside r > R + 3h (about the liquid centre).
+pub fn laplace_jump<const D: usize>(sim: &Sim<D>, radius: Real) -> Real {
+    let c = liquid_centre(sim);
+    let h = Kernel::<D>::h(&sim.kernel);
+    let (mut pin, mut nin, mut pout, mut nout) = (0.0, 0usize, 0.0, 0usize);
+    for i in 0..sim.parts.n_real {
+        if !sim.phases.get(sim.parts.phase[i]).is_fluid() {
+            continue;
+        }
+        let r = norm(&offset(sim, &sim.parts.pos[i], &c));
+        if r < radius - 3.0 * h {
+            pin += sim.parts.p[i];
+            nin += 1;
+        } else if r > radius + 3.0 * h {
+            pout += sim.parts.p[i];
+            nout += 1;
+        }
+    }
+    pin / nin.max(1) as Real - pout / nout.max(1) as Real
+}
+
+/// Shepard-normalized liquid colour at `x` (brute force over the owned particles, periodic).
+fn colour_at<const D: usize>(sim: &Sim<D>, x: &Vector<D>) -> Real {
+    let (mut num, mut den) = (0.0, 0.0);
+    let rc = Kernel::<D>::cutoff(&sim.kernel);
+    for i in 0..sim.parts.n_real {
+        if !sim.phases.get(sim.parts.phase[i]).is_fluid() {
+            continue;
+        }
+        let r = norm(&offset(sim, &sim.parts.pos[i], x));
+        if r < rc {
+            let w = Kernel::<D>::w(&sim.kernel, r) / sim.parts.sigma[i];
+            den += w;
+            if liquid(sim, i) {
+                num += w;
+            }
+        }
+    }
+    if den > 0.0 {
+        num / den
+    } else {
+        0.0
+    }
+}
+
+/// Radius of the colour = ½ level along `n_rays` rays from the liquid centre (2D), by sampling
+/// at dx/8 and interpolating linearly between the samples that bracket the first crossing.
+pub fn interface_radii(sim: &Sim<2>, n_rays: usize, r_max: Real, dx: Real) -> Vec<(Real, Real)> {
+    let c = liquid_centre(sim);
+    let step = dx / 8.0;
+    (0..n_rays)
+        .map(|k| {
+            let a = 2.0 * PI * k as Real / n_rays as Real;
+            let dir = [a.cos(), a.sin()];
+            let mut prev = (0.0, colour_at(sim, &c));
+            let mut r = step;
+            let mut found = r_max;
+            while r <= r_max {
+                let x = [c[0] + r * dir[0], c[1] + r * dir[1]];
+                let v = colour_at(sim, &x);
+                if prev.1 >= 0.5 && v < 0.5 {
+                    found = prev.0 + (prev.1 - 0.5) / (prev.1 - v) * (r - prev.0);
+                    break;
+                }
+                prev = (r, v);
+                r += step;
+            }
+            (a, found)
+        })
+        .collect()
+}
+
+/// Square droplet (2D) relaxing under surface tension: after the run the colour-½ interface
+/// radius along 64 rays deviates from the area-equivalent radius by at most 2 %.
+pub fn square_droplet(case: &Case) -> Result<Measurement, ValidationError> {
+    let t0 = Instant::now();
+    let mut sim = start::<2>(case)?;
+    let side = square_side(case);
+    let r_eq = side / PI.sqrt();
+    let initial = interface_radii(&sim, 64, side, case.dx);
+    advance(&mut sim, case, case.time.end_time, |_| {})?;
+    let radii = interface_radii(&sim, 64, side, case.dx);
+    let dev = |rs: &[(Real, Real)]| {
+        rs.iter()
+            .map(|&(_, r)| (r - r_eq).abs() / r_eq)
+            .fold(0.0, Real::max)
+    };
+    let final_dev = dev(&radii);
+    Ok(Measurement {
+        case: case.name.clone(),
+        checks: vec![Check {
+            quantity: format!(
+                "max |r(θ) − R| / R of the colour-½ interface at t = {} (64 rays; {:.1} % at t = 0)",
+                case.time.end_time,
+                100.0 * dev(&initial)
+            ),
+            reference: format!("circle of the same area, R = {r_eq:.4}"),
+            bar: 0.02,
+            measured: final_dev,
+            unit: Unit::Percent,
+        }],
+        resolution: format!(
+            "dx = {:e}, side/dx = {:.0}, {} fluid particles",
+            case.dx,
+            side / case.dx,
+            sim.fluid_count()
+        ),
+        wall_seconds: t0.elapsed().as_secs_f64(),
+        plot: Some(Plot {
+            title: format!("{}: interface radius vs angle", case.name),
+            x_label: "angle (rad)".into(),
+            y_label: "r / R".into(),
+            series: vec![
+                Series {
+                    label: "t = 0".into(),
+                    points: initial.iter().map(|&(a, r)| (a, r / r_eq)).collect(),
+                    markers: true,
+                },
+                Series {
+                    label: format!("t = {}", case.time.end_time),
+                    points: radii.iter().map(|&(a, r)| (a, r / r_eq)).collect(),
+                    markers: true,
+                },
+                Series {
+                    label: "circle".into(),
+                    points: vec![(0.0, 1.0), (2.0 * PI, 1.0)],
+                    markers: false,
+                },
+            ],
+        }),
+    })
+}
+
+/// Side of the first box fluid region of liquid (the square droplet).
+fn square_side(case: &Case) -> Real {
+    use crate::case::geometry::Shape;
+    let liquid = case
+        .phases
+        .iter()
+        .find(|p| p.kind == crate::case::FluidKind::Liquid)
+        .map(|p| p.name.clone())
+        .unwrap_or_default();
+    case.fluids
+        .iter()
+        .filter(|f| f.phase == liquid)
+        .find_map(|f| match &f.shape {
+            Shape::Box { min, max } => Some(max[0] - min[0]),
+            _ => None,
+        })
+        .unwrap_or(Real::NAN)
+}
+
+/// Oscillating droplet (2D, mode 2), started by a planar strain velocity: the period of
+/// I_xx − I_yy of the liquid (mean of the intervals between its zero crossings) against Lamb's
+/// ω² = 6σ / ((ρ_l + ρ_g) R³). `bar`: 5 % at density ratio 1, 10 % at 770.
+pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, ValidationError> {
+    let t0 = Instant::now();
+    let mut sim = start::<2>(case)?;
+    let sigma = surface_tension_of(case);
+    let radius = drop_radius(case);
+    let rho_sum: Real = case.phases.iter().map(|p| p.rest_density).sum();
+    let omega = (6.0 * sigma / (rho_sum * radius.powi(3))).sqrt();
+    let period = 2.0 * PI / omega;
+    let mut curve = Vec::new();
+    let mut crossings = Vec::new();
+    let mut prev: Option<(Real, Real)> = None;
+    advance(&mut sim, case, case.time.end_time, |s| {
+        let c = liquid_centre(s);
+        let (mut ixx, mut iyy) = (0.0, 0.0);
+        for i in 0..s.parts.n_real {
+            if liquid(s, i) {
+                let o = offset(s, &s.parts.pos[i], &c);
+                ixx += s.parts.mass[i] * o[0] * o[0];
+                iyy += s.parts.mass[i] * o[1] * o[1];
+            }
+        }
+        let q = ixx - iyy;
+        if let Some((tp, qp)) = prev {
+            if (qp < 0.0) != (q < 0.0) {
+                crossings.push(tp + qp / (qp - q) * (s.time - tp));
+            }
+        }
+        prev = Some((s.time, q));
+        if s.step % 10 == 0 {
+            curve.push((s.time, q));
+        }
+    })?;
+    let measured = if crossings.len() >= 3 {
+        2.0 * (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as Real
+    } else {
+        Real::INFINITY
+    };
+    let scale = curve.iter().map(|p| p.1.abs()).fold(0.0, Real::max);
+    Ok(Measurement {
+        case: case.name.clone(),
+        checks: vec![Check {
+            quantity: format!(
+                "|T − T_Lamb| / T_Lamb, T = {measured:.4} from {} zero crossings of I_xx − I_yy",
+                crossings.len()
+            ),
+            reference: format!("Lamb mode 2: T = 2π/ω = {period:.4}"),
+            bar,
+            measured: (measured - period).abs() / period,
+            unit: Unit::Percent,
+        }],
+        resolution: format!(
+            "dx = {:e}, R/dx = {:.1}, {} fluid particles",
+            case.dx,
+            radius / case.dx,
+            sim.fluid_count()
+        ),
+        wall_seconds: t0.elapsed().as_secs_f64(),
+        plot: Some(Plot {
+            title: format!("{}: (I_xx − I_yy) over time", case.name),
+            x_label: "t / T_Lamb".into(),
+            y_label: "(I_xx − I_yy) / max".into(),
+            series: vec![
+                Series {
+                    label: "simulation".into(),
+                    points: curve
+                        .iter()
+                        .map(|&(t, q)| (t / period, q / scale))
+                        .collect(),
+                    markers: false,
+                },
+                Series {
+                    label: "cos(ωt) envelope-free reference".into(),
+                    points: (0..=200)
+                        .map(|k| {
+                            let t = case.time.end_time * k as Real / 200.0;
+                            (t / period, (omega * t).cos())
+                        })
+                        .collect(),
+                    markers: false,
+                },
+            ],
+        }),
+    })
+}
