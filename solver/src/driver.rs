@@ -45,13 +45,16 @@ pub struct OutputReport {
     pub max_density_error: Real,
     /// Particle-steps per wall-clock second since the previous output.
     pub rate: Real,
+    /// Particles that entered through inlets and left through outlets since the run started.
+    pub inflow: u64,
+    pub outflow: u64,
 }
 
 impl std::fmt::Display for OutputReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "output {:>4}  step {:>8}  t {:.6e}  dt {:.3e}  particles {}  max|v| {:.4e}  max density error {:.3}%  {:.3e} particle-steps/s",
+            "output {:>4}  step {:>8}  t {:.6e}  dt {:.3e}  particles {}  max|v| {:.4e}  max density error {:.3}%  {:.3e} particle-steps/s  in {}  out {}",
             self.index,
             self.step,
             self.time,
@@ -59,7 +62,9 @@ impl std::fmt::Display for OutputReport {
             self.particles,
             self.max_speed,
             100.0 * self.max_density_error,
-            self.rate
+            self.rate,
+            self.inflow,
+            self.outflow
         )
     }
 }
@@ -76,6 +81,8 @@ pub trait Solver {
     fn write(&self, w: &mut Writer, index: u64) -> Result<(), IoError>;
     fn timers(&self) -> &Timers;
     fn timers_mut(&mut self) -> &mut Timers;
+    /// Cumulative (in, out) particle counts of the permeable boundaries.
+    fn flow_counts(&self) -> (u64, u64);
 }
 
 impl<const D: usize, K: Kernel<D>> Solver for Simulation<D, K> {
@@ -101,13 +108,31 @@ impl<const D: usize, K: Kernel<D>> Solver for Simulation<D, K> {
         Simulation::max_density_error(self)
     }
     fn write(&self, w: &mut Writer, index: u64) -> Result<(), IoError> {
-        write_step(w, index, self.time, self.step, &self.parts, &self.phases)
+        let b = &self.boundaries;
+        let flow = [
+            ("inflow_particles", b.inflow_count.into()),
+            ("outflow_particles", b.outflow_count.into()),
+            ("inflow_mass", b.inflow_mass.into()),
+            ("outflow_mass", b.outflow_mass.into()),
+        ];
+        write_step(
+            w,
+            index,
+            self.time,
+            self.step,
+            &self.parts,
+            &self.phases,
+            &flow,
+        )
     }
     fn timers(&self) -> &Timers {
         &self.timers
     }
     fn timers_mut(&mut self) -> &mut Timers {
         &mut self.timers
+    }
+    fn flow_counts(&self) -> (u64, u64) {
+        (self.boundaries.inflow_count, self.boundaries.outflow_count)
     }
 }
 
@@ -188,6 +213,7 @@ pub fn simulation_from_case<const D: usize, K: Kernel<D>>(
         step,
     );
     sim.surface = surface;
+    sim.boundaries = crate::boundaries::PermeableBoundaries::new(case, &sim.parts);
     Ok(sim)
 }
 
@@ -365,6 +391,8 @@ pub fn run(
                 max_density_error: solver.max_density_error(),
                 rate: (solver.solver_step() - mark.1) as Real * solver.particle_count() as Real
                     / elapsed,
+                inflow: solver.flow_counts().0,
+                outflow: solver.flow_counts().1,
             };
             mark = (Instant::now(), solver.solver_step());
             on_output(&report);

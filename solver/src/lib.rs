@@ -8,6 +8,7 @@
 //! [`kernel`] (kernels as type parameters), [`particles`] (SoA state, phase table), [`grid`],
 //! [`cells`] (cell list, compaction in cell order), [`halo`] (ghosts), [`pairs`] (pair lists and
 //! their brute-force twin), [`physics`] (the passes), [`sim`] (the time loop, blow-up guard).
+//! [`boundaries`] (permeable inlet/outlet buffers),
 //! [`case`] (case files, geometry, lattice fill), [`io`] (H5Part output and restart through
 //! `sph-h5part`), [`driver`] (dimension × kernel dispatch, the run loop), [`bench`] and
 //! [`validation`].
@@ -17,6 +18,7 @@
 //! validation), [`bench::run_benchmarks`] and [`validation::run_all`].
 
 pub mod bench;
+pub mod boundaries;
 pub mod case;
 pub mod cells;
 pub mod driver;

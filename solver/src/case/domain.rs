@@ -181,6 +181,19 @@ pub fn build_domain<const D: usize>(case: &Case) -> Result<Domain<D>, CaseError>
                 Some(VelocitySpec::Strain { centre, rate }) => {
                     [rate * (p3[0] - centre[0]), -rate * (p3[1] - centre[1]), 0.0]
                 }
+                Some(VelocitySpec::Profile {
+                    axis,
+                    profile_axis,
+                    points,
+                }) => {
+                    let mut v = [0.0; 3];
+                    v[*axis] = crate::boundaries::Profile::PiecewiseLinear {
+                        axis: *profile_axis,
+                        points: points.clone(),
+                    }
+                    .speed(&p3);
+                    v
+                }
                 Some(VelocitySpec::Random { amplitude, .. }) => {
                     let rng = rngs[r]
                         .as_mut()
@@ -258,7 +271,7 @@ fn derive_sound_speeds<const D: usize>(
         }
         let c = (10.0 * u)
             .max(10.0 * u_gravity)
-            .max(10.0 * super::multiphase::capillary_velocity(case))
+            .max(10.0 * super::multiphase::capillary_velocity(case, &spec.name))
             .max(spec.viscosity / (spec.rest_density * h));
         if !(c > 0.0) {
             return Err(case.invalid(

@@ -216,6 +216,13 @@ pub enum VelocitySpec {
         centre: Vec<Real>,
         rate: Real,
     },
+    /// Speed along `axis` piecewise-linear in the coordinate `profile_axis` from (position,
+    /// speed) points, clamped beyond the ends (the developed state of an inlet profile).
+    Profile {
+        axis: usize,
+        profile_axis: usize,
+        points: Vec<[Real; 2]>,
+    },
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -488,6 +495,20 @@ impl Case {
                     return Err(
                         self.invalid(format!("fluid[{k}].velocity.amplitude"), "must be ≥ 0")
                     );
+                }
+                Some(VelocitySpec::Profile {
+                    axis,
+                    profile_axis,
+                    points,
+                }) if *axis >= dim
+                    || *profile_axis >= dim
+                    || points.is_empty()
+                    || points.windows(2).any(|w| !(w[0][0] < w[1][0])) =>
+                {
+                    return Err(self.invalid(
+                        format!("fluid[{k}].velocity"),
+                        "a profile needs axes below the dimension and points with increasing positions",
+                    ));
                 }
                 Some(VelocitySpec::Strain { centre, .. }) if centre.len() != dim => {
                     return Err(self.invalid(

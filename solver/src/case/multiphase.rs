@@ -28,11 +28,14 @@
 //! - With exactly two fluid phases and one `[[wetting]]` entry, the other phase gets the
 //!   supplementary angle 180° − θ (the same contact line seen from the other side). A phase
 //!   without an angle keeps its uncorrected interface normal at walls.
-//! - The capillary velocity scale of the derived sound speeds is √(σ / (ρ_heavy L)) for each
-//!   pair, with ρ_heavy the denser phase of the pair (the Laplace jump sits in it, see
-//!   [`crate::physics::surface_tension`]) and L = `physics.capillary_length` (default 10 dx, the
-//!   smallest radius a case resolves reasonably); c ≥ 10 × that keeps the Laplace pressure σ/L
-//!   a ≤ 1 % density change of the heavy phase.
+//! - The capillary velocity scale of a phase in the derived sound speeds is √(σ / (ρ L)) with
+//!   its own density ρ, the largest σ of the pairs it belongs to, and L =
+//!   `physics.capillary_length` (default 10 dx, the smallest radius a case resolves
+//!   reasonably): c ≥ 10 × that keeps the Laplace pressure σ/L a ≤ 1 % density change of that
+//!   phase. Each phase needs it: the CSF jump sits in the heavy phase, but the light phase next
+//!   to the interface must carry the pressure of the heavy one; with the heavy phase's (much
+//!   lower) scale the gas was squeezed around a 770:1 droplet and its mode-2 period came out
+//!   26 % (dx = R/12.5) to 49 % (R/25) long.
 
 // `!(x > 0.0)` is deliberate in value checks: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -175,21 +178,19 @@ pub fn contact_angles(case: &Case) -> Vec<Option<Real>> {
     out
 }
 
-/// The capillary velocity scale of the case (0 without surface tension).
-pub fn capillary_velocity(case: &Case) -> Real {
+/// The capillary velocity scale of phase `name`: the largest √(σ/(ρ L)) over the pairs it is
+/// part of (0 without surface tension).
+pub fn capillary_velocity(case: &Case, name: &str) -> Real {
     let length = case.physics.capillary_length.unwrap_or(10.0 * case.dx);
-    let density = |name: &str| {
-        case.phases
-            .iter()
-            .find(|p| p.name == name)
-            .map_or(0.0, |p| p.rest_density)
-    };
+    let density = case
+        .phases
+        .iter()
+        .find(|p| p.name == name)
+        .map_or(0.0, |p| p.rest_density);
     case.surface_tension
         .iter()
-        .map(|st| {
-            let heavy = density(&st.phases[0]).max(density(&st.phases[1]));
-            (st.coefficient / (heavy * length)).sqrt()
-        })
+        .filter(|st| st.phases.iter().any(|p| p == name))
+        .map(|st| (st.coefficient / (density * length)).sqrt())
         .fold(0.0, Real::max)
 }
 

@@ -42,7 +42,8 @@ pub fn open_series(dir: &Path, case: &Case, phases: &PhaseTable) -> Result<Write
     Ok(w)
 }
 
-/// Write the owned particles as output step `index`.
+/// Write the owned particles as output step `index`, with the step attributes `extra` (the
+/// permeable boundaries' cumulative in/out counts and masses).
 pub fn write_step<const D: usize>(
     w: &mut Writer,
     index: u64,
@@ -50,6 +51,7 @@ pub fn write_step<const D: usize>(
     solver_step: u64,
     parts: &Particles<D>,
     phases: &PhaseTable,
+    extra: &[(&str, sph_h5part::AttrValue)],
 ) -> Result<(), IoError> {
     let n = parts.n_real;
     let mut step = w.begin_step(index, time, solver_step)?;
@@ -66,6 +68,9 @@ pub fn write_step<const D: usize>(
         .map(|f| format!("{}={}", f.name, f.unit))
         .collect();
     step.set_attr("units", units)?;
+    for (name, value) in extra {
+        step.set_attr(name, value.clone())?;
+    }
     step.commit()?;
     Ok(())
 }

@@ -17,6 +17,7 @@ mod timers;
 pub use diagnose::BlowUp;
 pub use timers::{Phase as TimerPhase, Timers};
 
+use crate::boundaries::PermeableBoundaries;
 use crate::cells::{CellList, Compactor};
 use crate::grid::Grid;
 use crate::halo::add_periodic_ghosts;
@@ -95,6 +96,8 @@ pub struct Simulation<const D: usize, K: Kernel<D>> {
     pub timers: Timers,
     /// Surface tension and wetting (inactive unless the case gives coefficients).
     pub surface: SurfaceTension<D>,
+    /// Inlet and outlet buffers (inactive unless the case has some).
+    pub boundaries: PermeableBoundaries<D>,
     tait: Vec<Tait>,
     eta_pair: Vec<Real>,
     stencils: Stencils<D>,
@@ -130,6 +133,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             step,
             timers: Timers::default(),
             surface: SurfaceTension::default(),
+            boundaries: PermeableBoundaries::default(),
             tait,
             eta_pair,
             stencils: Stencils::default(),
@@ -206,6 +210,10 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 self.grid.wrap(x);
             }
         }
+        if self.boundaries.is_active() {
+            self.boundaries.exchange(&self.phases, &mut self.parts, dt);
+        }
+        let n = self.parts.n_real;
         for i in 0..n {
             if !self.grid.contains(&self.parts.pos[i])
                 || !self.parts.pos[i].iter().all(|c| c.is_finite())
@@ -345,6 +353,16 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             } else {
                 parts.acc[i] = [0.0; D];
             }
+        }
+        if self.boundaries.is_active() {
+            self.boundaries.prescribe(
+                &self.phases,
+                &parts.phase,
+                &parts.pos,
+                &mut parts.vel,
+                &mut parts.acc,
+                parts.n_real,
+            );
         }
         self.timers.stop(TimerPhase::Forces, t0);
         match bad {

@@ -394,3 +394,116 @@ pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, Valida
         }),
     })
 }
+
+/// Channel with a permeable inlet and outlet: the L2 error of u(y) of the particles in the last
+/// H/2 before the outlet against the inlet parabola (bar 2 %), and the mass balance
+/// mass(t) = mass(0) + in − out checked after every step (bar 1e-12 relative; the particle
+/// counts must balance exactly, or the check reports 1).
+pub fn channel_inlet_outlet(case: &Case) -> Result<Measurement, ValidationError> {
+    let t0 = Instant::now();
+    let mut sim = start::<2>(case)?;
+    let inlet = case.inlets.first().ok_or_else(|| {
+        ValidationError::Case(case.invalid("inlet", "the channel case needs an inlet"))
+    })?;
+    let outlet_x = case.outlets.first().map_or(Real::NAN, |o| o.min[0]);
+    let profile = inlet.profile.clone();
+    let height = profile.last().map_or(1.0, |p| p[0]) - profile[0][0];
+    let u_inlet = |y: Real| {
+        crate::boundaries::Profile::PiecewiseLinear {
+            axis: 1,
+            points: profile.clone(),
+        }
+        .speed(&[0.0, y])
+    };
+    let in_domain = |s: &Sim<2>| {
+        (0..s.parts.n_real)
+            .filter(|&i| {
+                s.phases.get(s.parts.phase[i]).is_fluid() && !s.boundaries.in_inlet(&s.parts.pos[i])
+            })
+            .count() as u64
+    };
+    let mass0 = sim.boundaries.domain_mass(&sim.phases, &sim.parts);
+    let count0 = in_domain(&sim);
+    let mut balance: Real = 0.0;
+    let mut count_ok = true;
+    let mut flow = Vec::new();
+    advance(&mut sim, case, case.time.end_time, |s| {
+        let b = &s.boundaries;
+        let m = b.domain_mass(&s.phases, &s.parts);
+        let expected = mass0 + b.inflow_mass - b.outflow_mass;
+        balance = balance.max((m - expected).abs() / mass0);
+        count_ok &= in_domain(s) + b.outflow_count == count0 + b.inflow_count;
+        if s.step % 200 == 0 {
+            flow.push((s.time, b.inflow_count as Real));
+        }
+    })?;
+    let (mut num, mut den) = (0.0, 0.0);
+    let mut pts = Vec::new();
+    for i in 0..sim.parts.n_real {
+        let x = sim.parts.pos[i];
+        if sim.phases.get(sim.parts.phase[i]).is_fluid()
+            && x[0] < outlet_x
+            && x[0] > outlet_x - 0.5 * height
+        {
+            let u = sim.parts.vel[i][0];
+            num += (u - u_inlet(x[1])).powi(2);
+            den += u_inlet(x[1]).powi(2);
+            pts.push((x[1], u));
+        }
+    }
+    let curve: Vec<(Real, Real)> = (0..=100)
+        .map(|k| {
+            let y = profile[0][0] + height * k as Real / 100.0;
+            (y, u_inlet(y))
+        })
+        .collect();
+    Ok(Measurement {
+        case: case.name.clone(),
+        checks: vec![
+            Check {
+                quantity: format!(
+                    "L2 error of u(y) in the last H/2 before the outlet at t = {:.2} s",
+                    sim.time
+                ),
+                reference: "the inlet parabola".into(),
+                bar: 0.02,
+                measured: (num / den.max(Real::MIN_POSITIVE)).sqrt(),
+                unit: Unit::Percent,
+            },
+            Check {
+                quantity: format!(
+                    "max |mass(t) − mass(0) − in + out| / mass(0) over all steps ({} in, {} out)",
+                    sim.boundaries.inflow_count, sim.boundaries.outflow_count
+                ),
+                reference: "exact mass balance (particle counts balance exactly)".into(),
+                bar: 1e-12,
+                measured: if count_ok { balance } else { 1.0 },
+                unit: Unit::Relative,
+            },
+        ],
+        resolution: format!(
+            "dx = {:e} m, H/dx = {:.0}, {} fluid particles",
+            case.dx,
+            height / case.dx,
+            sim.fluid_count()
+        ),
+        wall_seconds: t0.elapsed().as_secs_f64(),
+        plot: Some(Plot {
+            title: format!("{}: outlet profile", case.name),
+            x_label: "y (m)".into(),
+            y_label: "u (m/s)".into(),
+            series: vec![
+                Series {
+                    label: "inlet profile".into(),
+                    points: curve,
+                    markers: false,
+                },
+                Series {
+                    label: "particles before the outlet".into(),
+                    points: pts,
+                    markers: true,
+                },
+            ],
+        }),
+    })
+}
