@@ -3,6 +3,9 @@
 //! capillary number is a goal (< 1e-3) the issue asks to report, so the static-droplet tests
 //! print it and assert only the Laplace jump.
 
+use sph_solver::driver::simulation_from_case;
+use sph_solver::kernel::Wendland;
+use sph_solver::sim::Simulation;
 use sph_solver::validation::multiphase::{
     channel_inlet_outlet, oscillating_droplet, square_droplet, static_droplet,
 };
@@ -60,4 +63,43 @@ fn channel_inlet_outlet_profile_matches_the_inlet() {
     let m = channel_inlet_outlet(&case).unwrap();
     println!("{}", m.summary());
     assert!(m.checks[0].passed(), "{}", m.summary());
+}
+
+/// CI size R/dx = 7.5 (27 000 particles); the issue's 10 % bar for the 3D Laplace jump 2σ/R.
+#[test]
+fn static_droplet_3d_laplace_jump() {
+    let case = sample("static-droplet-3d", Some(1.0 / 30.0)).unwrap();
+    assert_first_passed(&static_droplet::<3>(&case).unwrap());
+}
+
+/// Smoke test of the coarse atomizer: it builds (film, air, prefilmer, channel walls), takes a
+/// few steps without blow-up, and its inlets and outlet keep the mass balance exact.
+#[test]
+fn prefilmer_coarse_takes_steps_with_exact_mass_balance() {
+    let case = sample("prefilmer-2d-coarse", None).unwrap();
+    let mut sim = simulation_from_case::<2, Wendland>(&case, None).unwrap();
+    sim.initialize().unwrap();
+    let liquid = |s: &Simulation<2, Wendland>| {
+        (0..s.parts.n_real)
+            .filter(|&i| s.parts.phase[i] == 1)
+            .count()
+    };
+    assert!(liquid(&sim) > 800, "{} film particles", liquid(&sim));
+    let m0 = sim.boundaries.domain_mass(&sim.phases, &sim.parts);
+    for _ in 0..30 {
+        sim.step().unwrap();
+    }
+    let b = &sim.boundaries;
+    assert!(b.inflow_count > 0 && b.outflow_count > 0);
+    let m = b.domain_mass(&sim.phases, &sim.parts);
+    let expected = m0 + b.inflow_mass - b.outflow_mass;
+    assert!((m - expected).abs() <= 1e-12 * m0, "{m} vs {expected}");
+    assert!(sim.max_speed() < 60.0, "max |v| = {}", sim.max_speed());
+}
+
+/// The full-resolution atomizer parses and has the paper's resolution.
+#[test]
+fn prefilmer_full_case_is_the_paper_resolution() {
+    let case = sample("prefilmer-2d", None).unwrap();
+    assert_eq!(case.dx, 5e-6);
 }

@@ -1,6 +1,9 @@
 //! `sph-solve validate`: every case at full resolution, the report table and the plots.
 
 use super::cases::{conservation, dambreak, hydrostatic, poiseuille, switches, taylor_green};
+use super::multiphase::{
+    channel_inlet_outlet, oscillating_droplet, square_droplet, static_droplet,
+};
 use super::{plot, sample, Measurement};
 use anyhow::Context;
 use std::fmt::Write as _;
@@ -24,6 +27,30 @@ pub fn run_all(out: &Path, quick: bool) -> anyhow::Result<()> {
         50,
     )?);
     push(switches(10)?);
+    push(static_droplet::<2>(&sample(
+        "static-droplet-2d",
+        dx(0.01, 0.02),
+    )?)?);
+    push(static_droplet::<3>(&sample(
+        "static-droplet-3d",
+        dx(0.025, 0.05),
+    )?)?);
+    push(square_droplet(&sample(
+        "square-droplet-2d",
+        dx(0.01, 0.02),
+    )?)?);
+    push(oscillating_droplet(
+        &sample("oscillating-droplet-2d", dx(0.01, 0.02))?,
+        0.05,
+    )?);
+    push(oscillating_droplet(
+        &sample("oscillating-droplet-ratio770-2d", dx(0.01, 0.02))?,
+        0.10,
+    )?);
+    push(channel_inlet_outlet(&sample(
+        "channel-inlet-outlet-2d",
+        dx(0.005, 0.005),
+    )?)?);
 
     let mut md = String::new();
     writeln!(md, "# Solver validation report\n")?;
