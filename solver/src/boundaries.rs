@@ -10,9 +10,12 @@
 //!   phase and mass is spawned one buffer length upstream (the length is a whole number of dx,
 //!   so the lattice continues seamlessly), with a fresh particle id.
 //! - **Outlet.** A buffer box downstream of the outlet face. Particles inside keep their
-//!   velocity (zero acceleration, so the buffer does not feed back pressure waves) and are
-//!   deleted (counted as *out*) once they pass the plane of its downstream face (wherever they
-//!   are across the flow, so a particle dragged along a wall corner cannot escape the box).
+//!   velocity (zero acceleration, so the truncated support at the end of the buffer does not
+//!   suck or push the flow) and are deleted (counted as *out*) once they pass the plane of its
+//!   downstream face, or leave the box across the flow (a particle that drifts into a wall
+//!   inside the outlet no longer feels the wall; letting it go would stop the run as an escape).
+//!   Zeroing only the along-flow acceleration instead let the outlet particles rearrange: the
+//!   channel's outlet profile error rose from 5.3 % to 21 %.
 //!
 //! Membership is by position only, so a restart needs no extra state. Mass is then balanced
 //! exactly: the fluid mass outside the inlet buffers changes only by the masses counted in and
@@ -86,6 +89,12 @@ impl<const D: usize> Buffer<D> {
         (0..D)
             .filter(|&d| d != self.direction.axis)
             .all(|d| x[d] >= self.lo[d] && x[d] <= self.hi[d])
+    }
+
+    /// Has `x` left the box across the flow while within its along-flow extent?
+    fn escaped_across(&self, x: &Vector<D>) -> bool {
+        let a = self.direction.axis;
+        x[a] >= self.lo[a] && x[a] <= self.hi[a] && !self.beside(x)
     }
 
     fn sign(&self) -> Real {
@@ -256,7 +265,10 @@ impl<const D: usize> PermeableBoundaries<D> {
             let x = &parts.pos[i];
             if self.keep[i]
                 && phases.get(parts.phase[i]).is_fluid()
-                && self.outlets.iter().any(|b| b.past_face(x) > 0.0)
+                && self
+                    .outlets
+                    .iter()
+                    .any(|b| b.past_face(x) > 0.0 || b.escaped_across(x))
             {
                 self.keep[i] = false;
                 self.outflow_count += 1;

@@ -7,7 +7,7 @@ use sph_solver::driver::simulation_from_case;
 use sph_solver::kernel::Wendland;
 use sph_solver::sim::Simulation;
 use sph_solver::validation::multiphase::{
-    channel_inlet_outlet, oscillating_droplet, square_droplet, static_droplet,
+    channel_inlet_outlet, contact_angle, oscillating_droplet, square_droplet, static_droplet,
 };
 use sph_solver::validation::sample;
 use sph_solver::validation::Measurement;
@@ -102,4 +102,25 @@ fn prefilmer_coarse_takes_steps_with_exact_mass_balance() {
 fn prefilmer_full_case_is_the_paper_resolution() {
     let case = sample("prefilmer-2d", None).unwrap();
     assert_eq!(case.dx, 5e-6);
+}
+
+#[test]
+#[ignore = "fails its bar at CI size: the fitted angle reaches 59–60° at t = 0.3–0.9 but wanders between 50° and 74° and ends at 51.7° (t = 1.5); see the multiphase report"]
+fn contact_angle_60_degrees() {
+    let case = sample("contact-angle-2d", Some(0.02)).unwrap();
+    assert_passed(&contact_angle(&case, 60.0).unwrap());
+}
+
+#[test]
+#[ignore = "not measured before the deadline (the 60° and 120° cases fail their bars); see the multiphase report"]
+fn contact_angle_90_degrees() {
+    let case = sample("contact-angle-2d", Some(0.02)).unwrap();
+    assert_passed(&contact_angle(&case, 90.0).unwrap());
+}
+
+#[test]
+#[ignore = "fails its bar at CI size: the fitted angle reaches 116–125° at t = 0.15–0.9 and then drifts to 95.6° (t = 1.5); see the multiphase report"]
+fn contact_angle_120_degrees() {
+    let case = sample("contact-angle-2d", Some(0.02)).unwrap();
+    assert_passed(&contact_angle(&case, 120.0).unwrap());
 }

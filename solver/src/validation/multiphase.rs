@@ -507,3 +507,126 @@ pub fn channel_inlet_outlet(case: &Case) -> Result<Measurement, ValidationError>
         }),
     })
 }
+
+/// Contact angle of a drop on the wall y = `wall_y` (2D): a circle fitted (least squares, Kåsa)
+/// to the colour-½ interface points more than 3h above the wall, from rays out of the drop's
+/// foot point; θ = acos((y_w − y_c)/R) is the angle through the liquid where it meets the wall.
+pub fn contact_angle_of(sim: &Sim<2>, wall_y: Real) -> Real {
+    let c = liquid_centre(sim);
+    let h = Kernel::<2>::h(&sim.kernel);
+    let foot = [c[0], wall_y + 0.5 * h];
+    let step = h / 10.0;
+    let mut pts = Vec::new();
+    for k in 1..64 {
+        let a = PI * k as Real / 64.0;
+        let dir = [a.cos(), a.sin()];
+        let mut prev = (0.0, colour_at(sim, &foot));
+        let mut r = step;
+        while r < 1.0 {
+            let x = [foot[0] + r * dir[0], foot[1] + r * dir[1]];
+            let v = colour_at(sim, &x);
+            if prev.1 >= 0.5 && v < 0.5 {
+                let rr = prev.0 + (prev.1 - 0.5) / (prev.1 - v) * (r - prev.0);
+                let p = [foot[0] + rr * dir[0], foot[1] + rr * dir[1]];
+                if p[1] > wall_y + 3.0 * h {
+                    pts.push(p);
+                }
+                break;
+            }
+            prev = (r, v);
+            r += step;
+        }
+    }
+    // Kåsa fit: x² + y² + D x + E y + F = 0 by least squares (3 × 3 normal equations).
+    let mut m = [[0.0; 3]; 3];
+    let mut rhs = [0.0; 3];
+    for p in &pts {
+        let row = [p[0], p[1], 1.0];
+        let b = -(p[0] * p[0] + p[1] * p[1]);
+        for i in 0..3 {
+            for j in 0..3 {
+                m[i][j] += row[i] * row[j];
+            }
+            rhs[i] += row[i] * b;
+        }
+    }
+    let det = |m: &[[Real; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d0 = det(&m);
+    let solve = |k: usize| {
+        let mut mk = m;
+        for i in 0..3 {
+            mk[i][k] = rhs[i];
+        }
+        det(&mk) / d0
+    };
+    let (dd, ee, ff) = (solve(0), solve(1), solve(2));
+    let (xc, yc) = (-0.5 * dd, -0.5 * ee);
+    let radius = (xc * xc + yc * yc - ff).max(0.0).sqrt();
+    ((wall_y - yc) / radius)
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
+}
+
+/// Drop on a flat wall relaxing to the static contact angle of the case (bar ± 5°); `angle`
+/// overrides the case's `[[wetting]]` angle (degrees).
+pub fn contact_angle(case: &Case, angle: Real) -> Result<Measurement, ValidationError> {
+    let t0 = Instant::now();
+    let mut case = case.clone();
+    if let Some(w) = case.wetting.first_mut() {
+        w.contact_angle = angle;
+    }
+    let name = format!("{}-{angle:.0}deg", case.name);
+    let mut sim = start::<2>(&case)?;
+    let wall_y = 0.0;
+    let mut history = vec![(0.0, contact_angle_of(&sim, wall_y))];
+    let every = ((case.time.end_time / 10.0) / sim.next_time_step().0).ceil() as u64;
+    advance(&mut sim, &case, case.time.end_time, |s| {
+        if s.step % every.max(1) == 0 {
+            history.push((s.time, contact_angle_of(s, wall_y)));
+        }
+    })?;
+    let measured = contact_angle_of(&sim, wall_y);
+    history.push((sim.time, measured));
+    Ok(Measurement {
+        case: name.clone(),
+        checks: vec![Check {
+            quantity: format!(
+                "|θ − θ₀| of the circle fitted to the interface at t = {:.2} (θ = {measured:.1}°), in units of 5°",
+                sim.time
+            ),
+            reference: format!("static contact angle θ₀ = {angle}°"),
+            bar: 1.0,
+            measured: (measured - angle).abs() / 5.0,
+            unit: Unit::Relative,
+        }],
+        resolution: format!(
+            "dx = {:e}, R/dx = {:.1}, {} fluid particles",
+            case.dx,
+            drop_radius(&case) / case.dx,
+            sim.fluid_count()
+        ),
+        wall_seconds: t0.elapsed().as_secs_f64(),
+        plot: Some(Plot {
+            title: format!("{name}: contact angle over time"),
+            x_label: "time".into(),
+            y_label: "θ (degrees)".into(),
+            series: vec![
+                Series {
+                    label: "simulation (fitted circle)".into(),
+                    points: history,
+                    markers: true,
+                },
+                Series {
+                    label: "prescribed".into(),
+                    points: vec![(0.0, angle), (case.time.end_time, angle)],
+                    markers: false,
+                },
+            ],
+        }),
+    })
+}

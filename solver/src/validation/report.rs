@@ -2,7 +2,7 @@
 
 use super::cases::{conservation, dambreak, hydrostatic, poiseuille, switches, taylor_green};
 use super::multiphase::{
-    channel_inlet_outlet, oscillating_droplet, square_droplet, static_droplet,
+    channel_inlet_outlet, contact_angle, oscillating_droplet, square_droplet, static_droplet,
 };
 use super::{plot, sample, Measurement};
 use anyhow::Context;
@@ -47,6 +47,12 @@ pub fn run_all(out: &Path, quick: bool) -> anyhow::Result<()> {
         &sample("oscillating-droplet-ratio770-2d", dx(0.01, 0.02))?,
         0.10,
     )?);
+    for angle in [60.0, 90.0, 120.0] {
+        push(contact_angle(
+            &sample("contact-angle-2d", dx(0.01, 0.02))?,
+            angle,
+        )?);
+    }
     push(channel_inlet_outlet(&sample(
         "channel-inlet-outlet-2d",
         dx(0.005, 0.005),
