@@ -27,6 +27,11 @@
 //!   strength); particles whose number density is below `physics.shifting_surface_ratio`
 //!   (default 0.95) of the lattice's mark a free surface, near which nothing is shifted.
 
+//! - The multiphase keys (`[[surface_tension]]`, `[[wetting]]`, `[[inlet]]`, `[[outlet]]`,
+//!   `physics.capillary_length`) and their choices are documented in [`multiphase`]; the
+//!   `circle` shape and the `strain` and `profile` initial velocities serve the droplet and
+//!   channel cases.
+
 // `!(x > 0.0)` is deliberate in value checks: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 

@@ -33,7 +33,7 @@ pub fn run_all(out: &Path, quick: bool) -> anyhow::Result<()> {
     )?)?);
     push(static_droplet::<3>(&sample(
         "static-droplet-3d",
-        dx(0.025, 0.05),
+        dx(0.025, 1.0 / 30.0),
     )?)?);
     push(square_droplet(&sample(
         "square-droplet-2d",
