@@ -3,8 +3,10 @@
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use mpi::traits::*;
 use sph_solver::case::Case;
-use sph_solver::driver::{init, run, RunLimits, Start};
+use sph_solver::driver::{init, RunLimits};
+use sph_solver::parallel::run::{run, Callbacks, Start};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -31,7 +33,9 @@ enum Command {
     Run {
         /// The case file (optional with --restart: the series stores its case).
         case: Option<PathBuf>,
-        #[arg(long, required_unless_present = "restart", conflicts_with = "restart")]
+        /// Output directory (with --restart: continue into this new directory, e.g. on another
+        /// rank count).
+        #[arg(long, required_unless_present = "restart")]
         out: Option<PathBuf>,
         /// Number of steps to take (default: up to the end time).
         #[arg(long)]
@@ -46,11 +50,43 @@ enum Command {
         #[arg(long, requires = "restart")]
         from_step: Option<u64>,
     },
+    /// Extrude a 2D output step into a 3D slab periodic in z (layers dx apart, fresh ids).
+    Extrude {
+        /// The 2D series.
+        input: PathBuf,
+        /// Output step index to extrude.
+        #[arg(long)]
+        step: u64,
+        /// Slab depth (a multiple of the case's dx).
+        #[arg(long)]
+        depth: f64,
+        /// The 3D file to write (one step, index 0).
+        #[arg(long)]
+        out: PathBuf,
+        /// Particles per streamed chunk.
+        #[arg(long, default_value_t = 65536)]
+        chunk: usize,
+    },
     /// Time the solver on periodic boxes (default configuration and each switch off).
     Bench {
         /// Smaller boxes and fewer steps (a smoke run, not the reference figures).
         #[arg(long)]
         quick: bool,
+        /// Time the 2D box on the ranks of this job (run under mpirun) and print one line.
+        #[arg(long, conflicts_with = "mpi_scaling")]
+        mpi: bool,
+        /// Strong (1, 2 ranks) and weak (1, 2, 4, 8 ranks) scaling: spawns mpirun.
+        #[arg(long)]
+        mpi_scaling: bool,
+        /// Particles per side of the 2D box (--mpi, --mpi-scaling strong series).
+        #[arg(long, default_value_t = 512)]
+        side: usize,
+        /// Particles per side per rank of the weak-scaling series.
+        #[arg(long, default_value_t = 256)]
+        weak_side: usize,
+        /// Timed steps (--mpi, --mpi-scaling).
+        #[arg(long, default_value_t = 20)]
+        steps: u64,
     },
     /// Run every validation case at full resolution and write the report and plots.
     Validate {
@@ -68,14 +104,36 @@ fn load(path: impl AsRef<std::path::Path>) -> Result<Case> {
 }
 
 fn main() {
-    if let Err(e) = real_main() {
+    let cli = Cli::parse();
+    // MPI is initialized for every command (a singleton without mpirun). A failing rank of a
+    // parallel job prints its error and aborts the job, so no other rank waits forever.
+    let Some(universe) = mpi::initialize() else {
+        eprintln!("sph-solve: error: MPI could not be initialized");
+        std::process::exit(1);
+    };
+    let world = universe.world();
+    if let Err(e) = real_main(cli, &world) {
+        if world.size() > 1 {
+            eprintln!("sph-solve: error (rank {}): {e:#}", world.rank());
+            world.abort(1);
+        }
         eprintln!("sph-solve: error: {e:#}");
+        drop(universe);
         std::process::exit(1);
     }
 }
 
-fn real_main() -> Result<()> {
-    match Cli::parse().command {
+fn real_main(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<()> {
+    let root = world.rank() == 0;
+    // Commands other than `run` and `bench --mpi` are serial: under mpirun, rank 0 does them.
+    let parallel = matches!(
+        cli.command,
+        Command::Run { .. } | Command::Bench { mpi: true, .. }
+    );
+    if !parallel && !root {
+        return Ok(());
+    }
+    match cli.command {
         Command::Init { case, out } => {
             let case = load(&case)?;
             let series = init(&case, &out).context("initialization failed")?;
@@ -95,6 +153,7 @@ fn real_main() -> Result<()> {
                     dir,
                     from_step: n,
                     case: case.as_ref(),
+                    out_dir: out.as_deref(),
                 },
                 _ => Start::Fresh {
                     case: case
@@ -104,7 +163,7 @@ fn real_main() -> Result<()> {
                 },
             };
             let limits = RunLimits { steps, end_time };
-            let bar = if std::io::stderr().is_terminal() {
+            let bar = if root && std::io::stderr().is_terminal() {
                 let b = ProgressBar::new(steps.unwrap_or(1000));
                 b.set_style(
                     ProgressStyle::with_template(
@@ -133,18 +192,68 @@ fn real_main() -> Result<()> {
                     b.set_message(format!("t {t:.4e} step {step}"));
                 }
             };
-            let summary = run(start, limits, &mut on_output, &mut on_step).context("run failed")?;
+            let mut on_log = |line: &str| match &bar {
+                Some(b) => b.println(line),
+                None => println!("{line}"),
+            };
+            let callbacks = Callbacks {
+                on_output: &mut on_output,
+                on_step: &mut on_step,
+                on_log: &mut on_log,
+            };
+            let summary = run(world, start, limits, callbacks).context("run failed")?;
             if let Some(b) = &bar {
                 b.finish_and_clear();
             }
+            if root {
+                println!(
+                    "done: {} steps in {:.1} s, output {}",
+                    summary.steps,
+                    summary.wall_seconds,
+                    summary.series.display()
+                );
+            }
+        }
+        Command::Extrude {
+            input,
+            step,
+            depth,
+            out,
+            chunk,
+        } => {
+            let e = sph_solver::io::extrude::extrude(&input, step, depth, &out, chunk)
+                .with_context(|| format!("extrusion of {} failed", input.display()))?;
             println!(
-                "done: {} steps in {:.1} s, output {}",
-                summary.steps,
-                summary.wall_seconds,
-                summary.series.display()
+                "wrote {}: {} particles × {} layers, mass {:.12e} (2D {:.12e} per unit depth)",
+                out.display(),
+                e.particles_2d,
+                e.layers,
+                e.mass_3d,
+                e.mass_2d
             );
         }
-        Command::Bench { quick } => sph_solver::bench::run_benchmarks(quick)?,
+        Command::Bench {
+            quick,
+            mpi,
+            mpi_scaling,
+            side,
+            weak_side,
+            steps,
+        } => {
+            if mpi {
+                let f = sph_solver::parallel::bench::bench_job(world, side, steps)
+                    .map_err(|e| anyhow::anyhow!("{e}"))?;
+                if root {
+                    println!("{f}");
+                }
+            } else if mpi_scaling {
+                let exe = std::env::current_exe().context("locating sph-solve")?;
+                sph_solver::parallel::bench::scaling(&exe, side, weak_side, steps)
+                    .map_err(|e| anyhow::anyhow!("{e}"))?;
+            } else {
+                sph_solver::bench::run_benchmarks(quick)?
+            }
+        }
         Command::Validate { out, quick } => sph_solver::validation::run_all(&out, quick)?,
     }
     Ok(())

@@ -316,6 +316,8 @@ pub struct Case {
     pub inlets: Vec<multiphase::InletSpec>,
     #[serde(default, rename = "outlet")]
     pub outlets: Vec<multiphase::OutletSpec>,
+    #[serde(default)]
+    pub parallel: crate::parallel::ParallelSpec,
     /// The file text (stored in every output file), and where it came from.
     #[serde(skip)]
     pub source_text: String,

@@ -106,6 +106,8 @@ pub struct Simulation<const D: usize, K: Kernel<D>> {
     eta_pair: Vec<Real>,
     stencils: Stencils<D>,
     ws: Workspace<D>,
+    /// The MPI exchange when this is one rank of a parallel run ([`crate::parallel`]).
+    pub(crate) par: Option<crate::parallel::Exchange<D>>,
 }
 
 impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
@@ -142,6 +144,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             eta_pair,
             stencils: Stencils::default(),
             ws: Workspace::default(),
+            par: None,
         }
     }
 
@@ -184,7 +187,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             &self.integration.factors,
             self.kernel.h(),
             &self.phases,
-            self.max_speed(),
+            crate::parallel::global_max(&self.par, self.max_speed()),
             norm(&self.physics.body_acceleration),
             self.surface.dt_coefficient(),
         )
@@ -230,7 +233,8 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         self.step += 1;
         self.update_forces(dt)?;
         let t0 = self.timers.start();
-        for i in 0..n {
+        // Migration may have changed the owned particles.
+        for i in 0..self.parts.n_real {
             if self.phases.get(self.parts.phase[i]).is_fluid() {
                 let a = self.parts.acc[i];
                 let v = &mut self.parts.vel[i];
@@ -249,11 +253,18 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let ws = &mut self.ws;
         let parts = &mut self.parts;
         let t0 = self.timers.start();
-        ws.compactor
-            .compact(parts, &self.grid, self.switches.sorted, &mut ws.cells);
+        crate::parallel::migrate(&mut self.par, parts, &mut self.grid, self.step);
+        ws.compactor.compact_dropping(
+            parts,
+            &self.grid,
+            self.switches.sorted,
+            &mut ws.cells,
+            crate::parallel::dropped(&self.par),
+        );
         self.timers.stop(TimerPhase::Compact, t0);
 
         let t0 = self.timers.start();
+        crate::parallel::add_halo(&mut self.par, parts, &self.grid, &mut ws.cells);
         add_periodic_ghosts(parts, &self.grid, &mut ws.cells);
         ws.cells.build(self.grid.cell_count());
         role_flags(parts, &self.phases, &mut ws.flags);
@@ -292,7 +303,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 parts.p[i] = p;
             }
         }
-        parts.update_ghosts();
+        crate::parallel::update_ghosts(&mut self.par, parts, false);
         self.timers.stop(TimerPhase::Density, t0);
 
         let t0 = self.timers.start();
@@ -314,7 +325,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             &mut parts.sigma,
             &mut ws.wall_sums,
         );
-        parts.update_ghosts();
+        crate::parallel::update_ghosts(&mut self.par, parts, true);
         self.timers.stop(TimerPhase::Walls, t0);
 
         let t0 = self.timers.start();
