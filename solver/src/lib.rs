@@ -8,6 +8,7 @@
 //! [`kernel`] (kernels as type parameters), [`particles`] (SoA state, phase table), [`grid`],
 //! [`cells`] (cell list, compaction in cell order), [`halo`] (ghosts), [`pairs`] (pair lists and
 //! their brute-force twin), [`physics`] (the passes), [`sim`] (the time loop, blow-up guard).
+//! [`boundaries`] (permeable inlet/outlet buffers),
 //! [`case`] (case files, geometry, lattice fill), [`io`] (H5Part output and restart through
 //! `sph-h5part`; 2D → 3D extrusion), [`driver`] (dimension × kernel dispatch, the serial run
 //! loop), [`parallel`] (MPI: decomposition, halos, migration, output pieces, restart on any
@@ -21,6 +22,7 @@
 //! [`parallel::bench::scaling`] (`sph-solve bench --mpi-scaling`).
 
 pub mod bench;
+pub mod boundaries;
 pub mod case;
 pub mod cells;
 pub mod driver;

@@ -27,11 +27,17 @@
 //!   strength); particles whose number density is below `physics.shifting_surface_ratio`
 //!   (default 0.95) of the lattice's mark a free surface, near which nothing is shifted.
 
+//! - The multiphase keys (`[[surface_tension]]`, `[[wetting]]`, `[[inlet]]`, `[[outlet]]`,
+//!   `physics.capillary_length`) and their choices are documented in [`multiphase`]; the
+//!   `circle` shape and the `strain` and `profile` initial velocities serve the droplet and
+//!   channel cases.
+
 // `!(x > 0.0)` is deliberate in value checks: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 mod domain;
 pub mod geometry;
+pub mod multiphase;
 
 pub use domain::{build_domain, lattice_sigma, Domain};
 
@@ -126,6 +132,8 @@ pub struct PhysicsSpec {
     #[serde(default)]
     pub artificial_viscosity: Real,
     pub reference_velocity: Option<Real>,
+    /// Length scale L of the capillary velocity √(σ/(ρ L)) in the derived sound speeds.
+    pub capillary_length: Option<Real>,
     /// Particle-shifting coefficient C (0: off).
     #[serde(default)]
     pub shifting: Real,
@@ -147,6 +155,7 @@ impl Default for PhysicsSpec {
             gravity_ramp_time: 0.0,
             artificial_viscosity: 0.0,
             reference_velocity: None,
+            capillary_length: None,
             shifting: 0.0,
             shifting_surface_ratio: d095(),
         }
@@ -236,6 +245,19 @@ pub enum VelocitySpec {
         amplitude: Real,
         seed: u64,
     },
+    /// Planar strain about `centre`: u = rate (x − x_c), v = −rate (y − y_c) (divergence-free;
+    /// the mode-2 start of an oscillating droplet).
+    Strain {
+        centre: Vec<Real>,
+        rate: Real,
+    },
+    /// Speed along `axis` piecewise-linear in the coordinate `profile_axis` from (position,
+    /// speed) points, clamped beyond the ends (the developed state of an inlet profile).
+    Profile {
+        axis: usize,
+        profile_axis: usize,
+        points: Vec<[Real; 2]>,
+    },
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -286,6 +308,14 @@ pub struct Case {
     pub fluids: Vec<FluidSpec>,
     #[serde(default, rename = "wall")]
     pub walls: Vec<WallSpec>,
+    #[serde(default, rename = "surface_tension")]
+    pub surface_tension: Vec<multiphase::SurfaceTensionSpec>,
+    #[serde(default, rename = "wetting")]
+    pub wetting: Vec<multiphase::WettingSpec>,
+    #[serde(default, rename = "inlet")]
+    pub inlets: Vec<multiphase::InletSpec>,
+    #[serde(default, rename = "outlet")]
+    pub outlets: Vec<multiphase::OutletSpec>,
     #[serde(default)]
     pub parallel: crate::parallel::ParallelSpec,
     /// The file text (stored in every output file), and where it came from.
@@ -511,6 +541,26 @@ impl Case {
                         self.invalid(format!("fluid[{k}].velocity.amplitude"), "must be ≥ 0")
                     );
                 }
+                Some(VelocitySpec::Profile {
+                    axis,
+                    profile_axis,
+                    points,
+                }) if *axis >= dim
+                    || *profile_axis >= dim
+                    || points.is_empty()
+                    || points.windows(2).any(|w| !(w[0][0] < w[1][0])) =>
+                {
+                    return Err(self.invalid(
+                        format!("fluid[{k}].velocity"),
+                        "a profile needs axes below the dimension and points with increasing positions",
+                    ));
+                }
+                Some(VelocitySpec::Strain { centre, .. }) if centre.len() != dim => {
+                    return Err(self.invalid(
+                        format!("fluid[{k}].velocity.centre"),
+                        format!("needs {dim} components"),
+                    ));
+                }
                 _ => {}
             }
         }
@@ -530,7 +580,7 @@ impl Case {
                 }
             }
         }
-        Ok(())
+        self.check_multiphase()
     }
 }
 

@@ -203,7 +203,7 @@ impl PieceWriter {
         phases: &PhaseTable,
     ) -> Result<(), IoError> {
         match (&mut self.role, &self.node) {
-            (Role::Writer(w), None) => write_step(w, index, time, solver_step, parts, phases)?,
+            (Role::Writer(w), None) => write_step(w, index, time, solver_step, parts, phases, &[])?,
             (role, Some(node)) => {
                 let n = parts.n_real;
                 let rec = record_len::<D>();
@@ -236,7 +236,7 @@ impl PieceWriter {
                             root.gather_varcount_into_root(&send[..], &mut part);
                         }
                         let gathered = unpack::<D>(&all);
-                        write_step(w, index, time, solver_step, &gathered, phases)?;
+                        write_step(w, index, time, solver_step, &gathered, phases, &[])?;
                     }
                     Role::Sender => {
                         root.gather_into(&(send.len() as Count));

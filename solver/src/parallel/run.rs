@@ -292,6 +292,8 @@ fn run_typed<const D: usize, K: Kernel<D>>(
                 max_speed: g.max_speed,
                 max_density_error: g.max_density_error,
                 rate: (sim.step - mark.1) as Real * g.particles as Real / elapsed,
+                inflow: sim.boundaries.inflow_count,
+                outflow: sim.boundaries.outflow_count,
             };
             mark = (Instant::now(), sim.step);
             if root {

@@ -18,6 +18,7 @@ mod timers;
 pub use diagnose::BlowUp;
 pub use timers::{Phase as TimerPhase, Timers};
 
+use crate::boundaries::PermeableBoundaries;
 use crate::cells::{CellList, Compactor};
 use crate::grid::Grid;
 use crate::halo::add_periodic_ghosts;
@@ -31,6 +32,7 @@ use crate::physics::density::number_density;
 use crate::physics::eos::{tait_table, Tait};
 use crate::physics::forces::{pair_forces, pair_viscosity_table, ForceFactors};
 use crate::physics::shifting::{consistency_sums, shift};
+use crate::physics::surface_tension::SurfaceTension;
 use crate::physics::timestep::{time_step, Limit, TimeStepFactors};
 use crate::physics::walls::{wall_boundary, WallSums};
 use crate::physics::PhysicsParams;
@@ -96,6 +98,10 @@ pub struct Simulation<const D: usize, K: Kernel<D>> {
     pub time: Real,
     pub step: u64,
     pub timers: Timers,
+    /// Surface tension and wetting (inactive unless the case gives coefficients).
+    pub surface: SurfaceTension<D>,
+    /// Inlet and outlet buffers (inactive unless the case has some).
+    pub boundaries: PermeableBoundaries<D>,
     tait: Vec<Tait>,
     eta_pair: Vec<Real>,
     stencils: Stencils<D>,
@@ -132,6 +138,8 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             time,
             step,
             timers: Timers::default(),
+            surface: SurfaceTension::default(),
+            boundaries: PermeableBoundaries::default(),
             tait,
             eta_pair,
             stencils: Stencils::default(),
@@ -181,7 +189,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             &self.phases,
             crate::parallel::global_max(&self.par, self.max_speed()),
             norm(&self.physics.body_acceleration),
-            0.0,
+            self.surface.dt_coefficient(),
         )
     }
 
@@ -209,6 +217,10 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 self.grid.wrap(x);
             }
         }
+        if self.boundaries.is_active() {
+            self.boundaries.exchange(&self.phases, &mut self.parts, dt);
+        }
+        let n = self.parts.n_real;
         for i in 0..n {
             if !self.grid.contains(&self.parts.pos[i])
                 || !self.parts.pos[i].iter().all(|c| c.is_finite())
@@ -330,6 +342,20 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             self.physics.gradient_scale,
             &mut parts.acc,
         );
+        if self.surface.is_active() {
+            self.surface.add_forces(
+                &self.kernel,
+                &ws.pairs,
+                &parts.pos,
+                &parts.phase,
+                &parts.sigma,
+                &parts.rho,
+                parts.n_real,
+                &parts.ghost_source,
+                self.physics.gradient_scale,
+                &mut parts.acc,
+            );
+        }
         let mut bad = None;
         for i in 0..parts.len() {
             if i < parts.n_real && ws.flags[i] & OWNED_FLUID != 0 {
@@ -344,6 +370,16 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             } else {
                 parts.acc[i] = [0.0; D];
             }
+        }
+        if self.boundaries.is_active() {
+            self.boundaries.prescribe(
+                &self.phases,
+                &parts.phase,
+                &parts.pos,
+                &mut parts.vel,
+                &mut parts.acc,
+                parts.n_real,
+            );
         }
         self.timers.stop(TimerPhase::Forces, t0);
         if let Some(i) = bad {
