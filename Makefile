@@ -17,11 +17,11 @@ test: setup
 	cargo clippy --workspace --all-targets -- -D warnings
 	cargo test --workspace
 
+# The whole chain on samples/demo-bag-breakup-3d.toml: solver under mpirun -n 2, α-shape PLYs,
+# droplets and statistics, rerun recording (scripts/demo; OUT, CASE and RANKS override).
 demo: setup
-	@mkdir -p $(OUT)
-	cargo build --release -p sph-h5part --bin h5part --example write_sample
-	target/release/examples/write_sample $(OUT)/sample-disc-2d.h5part
-	target/release/h5part inspect $(OUT)/sample-disc-2d.h5part
+	cargo build --release -p sph-h5part -p sph-solver -p sph-surface -p sph-analysis -p sph-viewer --bins
+	OUT=$(OUT)/demo scripts/demo
 
 # Every validation case at full resolution: docs/validation/README.md and one PNG per case.
 validate: setup
