@@ -10,10 +10,11 @@
 //! displacement ½ Δt² a_b that the transport velocity of Adami et al. adds in one step with the
 //! transport pressure p_t = C ρ₀ c² (their choice for the Taylor–Green vortex is C = 1);
 //! SPHinXsys applies the same correction as δr = −2 α h² Σ_j V_j ∇W_ij with α = 0.2 per advection
-//! step. Velocities are not touched, so mass and momentum stay exactly conserved. Without it,
-//! particles under a pressure (a background pressure, or the hydrostatic head of a deep tank)
-//! or under tension feed noise into the velocity field that grows from round-off into a
-//! rearrangement of the lattice.
+//! step. Velocities are not touched, so mass and momentum stay exactly conserved. It lets a
+//! case drop the background pressure from the momentum equation, where it pumps energy into any
+//! disorder of the particles, without the negative pressures then clumping them (the
+//! Taylor–Green vortex). It is not meant for columns compressed by gravity: it also acts on the
+//! physical density gradient of a hydrostatic head and drives a spurious upward drift there.
 //!
 //! A particle whose number density is below `surface_ratio` × the lattice value has truncated
 //! kernel support (a free surface or a splash); it and every particle within its kernel support

@@ -6,9 +6,10 @@
 //! The wall density follows from p_w through the equation of state of the fluid that dominates the
 //! wall's neighbourhood (largest Σ W_wf; Adami et al. eq. 28), and the wall's number density is
 //! the lattice one scaled by ρ_w/ρ₀: a wall under a compressed fluid is as compressed as that
-//! fluid, so the momentum term p_w/σ_w² balances the fluid's own. Taking σ_w = σ_lattice instead
-//! leaves the wall layer 0.5 % too dilute under 1 m of water at c = 44 m/s, and the resulting
-//! force imbalance seeds a slowly growing rearrangement of the bottom layers.
+//! fluid, so the momentum term p_w/σ_w² is the one the fluid itself would exert (σ_w =
+//! σ_lattice would make the wall 0.5 % too dilute under 1 m of water at c = 44 m/s). The ratio
+//! ρ_w/ρ₀ is near 1 for every phase, so σ_w stays smooth where the dominant phase changes at a
+//! contact line. A wall particle without fluid neighbours keeps the lattice values.
 
 use crate::kernel::Kernel;
 use crate::math::{dot, norm2, sub, Real, Vector};
@@ -38,6 +39,7 @@ pub fn wall_boundary<const D: usize, K: Kernel<D>>(
     wall_volume: Real,
     tait: &[Tait],
     pos: &[Vector<D>],
+    mass: &[Real],
     phase: &[u8],
     vel: &mut [Vector<D>],
     rho: &mut [Real],
@@ -93,7 +95,7 @@ pub fn wall_boundary<const D: usize, K: Kernel<D>>(
                 let ratio = tait[ph].density_ratio(pw, background);
                 (ratio / tait[ph].inv_rho0, ratio)
             }
-            None => (0.0, 1.0),
+            None => (mass[w] * sigma_lattice, 1.0),
         };
         sigma[w] = sigma_lattice * ratio;
         rho[w] = rho_w;

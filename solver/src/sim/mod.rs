@@ -318,6 +318,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             self.physics.wall_volume,
             &self.tait,
             &parts.pos,
+            &parts.mass,
             &parts.phase,
             &mut parts.vel,
             &mut parts.rho,
