@@ -146,6 +146,16 @@ impl<const D: usize> Kernel<D> for Quintic {
 /// quadrature error of the kernel, ~0.1–1 %, which with the stiff Tait equation is a pressure of
 /// the order of ρ g H).
 pub fn lattice_number_density<const D: usize, K: Kernel<D>>(kernel: &K, dx: Real) -> Real {
+    lattice_sum::<D, K>(kernel, dx, |r2| kernel.w(r2.sqrt()))
+}
+
+/// Σ_j term(|r_j|²) over the lattice points of spacing `dx` within the cut-off cube, self
+/// included.
+fn lattice_sum<const D: usize, K: Kernel<D>>(
+    kernel: &K,
+    dx: Real,
+    term: impl Fn(Real) -> Real,
+) -> Real {
     let n = (kernel.cutoff() / dx).ceil() as i64;
     let side = (2 * n + 1) as usize;
     let mut sum = 0.0;
@@ -157,7 +167,7 @@ pub fn lattice_number_density<const D: usize, K: Kernel<D>>(kernel: &K, dx: Real
             rest /= side;
             r2 += (o as Real * dx).powi(2);
         }
-        sum += kernel.w(r2.sqrt());
+        sum += term(r2);
     }
     sum
 }
@@ -170,19 +180,7 @@ pub fn lattice_number_density<const D: usize, K: Kernel<D>>(kernel: &K, dx: Real
 /// hydrostatic pressure 3.8 % high at any resolution, since h/dx is fixed.
 pub fn lattice_gradient_moment<const D: usize, K: Kernel<D>>(kernel: &K, dx: Real) -> Real {
     let volume = 1.0 / lattice_number_density::<D, K>(kernel, dx);
-    let n = (kernel.cutoff() / dx).ceil() as i64;
-    let side = (2 * n + 1) as usize;
-    let mut sum = 0.0;
-    for k in 0..side.pow(D as u32) {
-        let mut r2 = 0.0;
-        let mut rest = k;
-        for _ in 0..D {
-            let o = (rest % side) as i64 - n;
-            rest /= side;
-            r2 += (o as Real * dx).powi(2);
-        }
-        sum += volume * kernel.grad_factor(r2.sqrt()) * r2;
-    }
+    let sum = lattice_sum::<D, K>(kernel, dx, |r2| volume * kernel.grad_factor(r2.sqrt()) * r2);
     -sum / D as Real
 }
 
