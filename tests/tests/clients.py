@@ -1,0 +1,92 @@
+"""What the real clients read from the pipeline's outputs, printed as JSON for the Rust test.
+
+    clients.py h5part FILE      h5py: steps (numeric order), step attributes, datasets, phases
+    clients.py ply FILE...      trimesh: vertices, faces, watertight, winding, volume, volume of each body
+    clients.py csv FILE         the csv module: the header and the rows of each step
+
+The script reports; the test decides. It fails only when a client cannot read a file.
+"""
+
+import csv
+import json
+import re
+import sys
+
+
+def h5part(path):
+    import h5py
+    import numpy as np
+
+    out = {"file_attrs": {}, "steps": []}
+    with h5py.File(path, "r") as f:
+        for k, v in f.attrs.items():
+            out["file_attrs"][k] = v.item() if hasattr(v, "item") and np.ndim(v) == 0 else str(v)
+        names = [n for n in f.keys() if re.fullmatch(r"Step#\d+", n)]
+        for name in sorted(names, key=lambda n: int(n[5:])):
+            g = f[name]
+            lengths = {k: int(d.shape[0]) for k, d in g.items()}
+            phase = g["phase"][()]
+            out["steps"].append(
+                {
+                    "index": int(name[5:]),
+                    "time": float(g.attrs["TimeValue"]),
+                    "solver_step": int(g.attrs["Step"]),
+                    "datasets": {k: str(d.dtype) for k, d in g.items()},
+                    "lengths": sorted(set(lengths.values())),
+                    "phases": {str(int(p)): int((phase == p).sum()) for p in np.unique(phase)},
+                    "ids_unique": bool(np.unique(g["id"][()]).size == phase.size),
+                    "finite": bool(
+                        all(np.isfinite(g[k][()]).all() for k in ("x", "y", "z", "vx", "vy", "vz"))
+                    ),
+                }
+            )
+    return out
+
+
+def ply(paths):
+    import trimesh
+
+    out = {}
+    for path in paths:
+        m = trimesh.load(path, process=False, force="mesh")
+        props = list(m.metadata.get("_ply_raw", {}).get("vertex", {}).get("data", {}).dtype.names or [])
+        out[path] = {
+            "vertices": int(len(m.vertices)),
+            "faces": int(len(m.faces)),
+            "watertight": bool(m.is_watertight),
+            "winding_consistent": bool(m.is_winding_consistent),
+            "volume": float(m.volume),
+            "body_volumes": sorted(float(b.volume) for b in m.split(only_watertight=False)),
+            "vertex_properties": props,
+        }
+    return out
+
+
+def table(path):
+    with open(path, newline="") as f:
+        reader = csv.DictReader(f)
+        header = list(reader.fieldnames or [])
+        steps = {}
+        for row in reader:
+            s = steps.setdefault(row["step"], {"rows": 0, "detached": 0, "diameters": []})
+            s["rows"] += 1
+            s["detached"] += int(row["wall_contact"]) == 0
+            s["diameters"].append(float(row["diameter"]))
+    return {"header": header, "steps": steps}
+
+
+def main():
+    kind, args = sys.argv[1], sys.argv[2:]
+    if kind == "h5part":
+        result = h5part(args[0])
+    elif kind == "ply":
+        result = ply(args)
+    elif kind == "csv":
+        result = table(args[0])
+    else:
+        sys.exit(f"clients.py: unknown kind {kind!r}")
+    json.dump(result, sys.stdout)
+
+
+if __name__ == "__main__":
+    main()
