@@ -1,6 +1,7 @@
 //! The particle layers of one step — liquid particles, a slab of gas, walls — read by
 //! streaming: the `phase` (and slab coordinate, and `id`) columns are scanned in chunks to build
-//! one selection mask, then only the selected particles' positions and velocities are read.
+//! one selection mask and the layer of each selected particle, then only the selected
+//! particles' positions and velocities are read. `phase` is read once per step.
 
 use sph_h5part::{Reader, StepReader};
 
@@ -63,6 +64,14 @@ pub struct StepParticles {
 
 const CHUNK: usize = 1 << 16;
 
+/// The layer a shown particle is drawn in.
+#[derive(Clone, Copy)]
+enum Kind {
+    Liquid,
+    Gas,
+    Wall,
+}
+
 /// Read the layers of `step`. `with_walls` reads the wall particles too (walls are static, so
 /// a recording reads them once). `cell_volume` is dx^D, used when `m` or `rho` are absent.
 pub fn read_step_particles(
@@ -88,6 +97,8 @@ pub fn read_step_particles(
     // One pass over the small columns builds the masks; no position column is held whole.
     let mut liquid_all = vec![false; n];
     let mut shown = vec![false; n];
+    // The layer of each shown particle, in index order (the order masked reads return).
+    let mut layers: Vec<Kind> = Vec::new();
     step.for_each_chunk::<u8>("phase", CHUNK, |offset, phases| {
         let range = offset..offset + phases.len();
         let ids = if has_ids {
@@ -102,17 +113,23 @@ pub fn read_step_particles(
         for (k, &p) in phases.iter().enumerate() {
             let i = offset + k;
             let kept = ids[k] % decimate == 0;
-            if p == selection.liquid_phase {
+            let layer = if p == selection.liquid_phase {
                 liquid_all[i] = true;
-                shown[i] = kept;
+                kept.then_some(Kind::Liquid)
             } else if p == selection.gas_phase {
                 let in_slab = match (selection.slab, &slab_coord) {
                     (Some(s), Some(c)) => (c[k] - s.center).abs() <= s.half_width,
                     _ => true,
                 };
-                shown[i] = kept && in_slab;
+                (kept && in_slab).then_some(Kind::Gas)
             } else if p == selection.wall_phase {
-                shown[i] = with_walls;
+                with_walls.then_some(Kind::Wall)
+            } else {
+                None
+            };
+            if let Some(layer) = layer {
+                shown[i] = true;
+                layers.push(layer);
             }
         }
         Ok(())
@@ -137,18 +154,15 @@ pub fn read_step_particles(
         }
     };
     let (vx, vy, vz) = (velocity("vx")?, velocity("vy")?, velocity("vz")?);
-    let phase = step.read_masked::<u8>("phase", &shown)?;
     let mut out = StepParticles {
         liquid_volume,
         ..StepParticles::default()
     };
-    for k in 0..x.len() {
-        let layer = if phase[k] == selection.liquid_phase {
-            &mut out.liquid
-        } else if phase[k] == selection.gas_phase {
-            &mut out.gas_slice
-        } else {
-            &mut out.walls
+    for (k, kind) in layers.iter().enumerate() {
+        let layer = match kind {
+            Kind::Liquid => &mut out.liquid,
+            Kind::Gas => &mut out.gas_slice,
+            Kind::Wall => &mut out.walls,
         };
         layer
             .positions
