@@ -1,69 +1,20 @@
 //! The `sph-solve` command line: init output read by h5py, bitwise restart, the blow-up guard
 //! and case-file errors.
 
+mod common;
+
+use common::cases::{edit, CLI_BOX};
+use common::{python, solve};
 use std::path::Path;
-use std::process::Command;
-
-const BIN: &str = env!("CARGO_BIN_EXE_sph-solve");
-const PYTHON: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../.venv/bin/python");
-
-/// A small case with walls, a periodic axis, gravity and random velocities.
-const CASE: &str = r#"name = "cli-box"
-dimension = 2
-dx = 0.04
-domain = { min = [0.0, -0.16], max = [0.8, 0.8], periodic = [true, false] }
-physics = { gravity = [0.0, -9.81], artificial_viscosity = 0.02, shifting = 1.0 }
-time = { end_time = 1.0, output_interval = 0.01 }
-[[phase]]
-name = "water"
-kind = "liquid"
-rest_density = 1000.0
-viscosity = 1.0e-3
-gamma = 7.0
-[[fluid]]
-phase = "water"
-shape = { type = "box", min = [-1.0, 0.0], max = [2.0, 0.4] }
-velocity = { type = "random", amplitude = 0.3, seed = 5 }
-[[wall]]
-shape = { type = "box", min = [-1.0, 0.0], max = [2.0, 10.0] }
-side = "outside"
-"#;
 
 fn write_case(dir: &Path, text: &str) -> std::path::PathBuf {
-    let p = dir.join("case.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn solve(args: &[&str]) -> std::process::Output {
-    Command::new(BIN)
-        .args(args)
-        .output()
-        .expect("run sph-solve")
-}
-
-fn python(script: &str) -> String {
-    assert!(
-        Path::new(PYTHON).exists(),
-        "the project virtualenv is missing at {PYTHON} (make test creates it)"
-    );
-    let out = Command::new(PYTHON)
-        .arg("-c")
-        .arg(script)
-        .output()
-        .expect("run python");
-    assert!(
-        out.status.success(),
-        "python failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
+    common::write(dir, "case.toml", text)
 }
 
 #[test]
 fn init_writes_step_zero_that_h5py_reads() {
     let dir = tempfile::tempdir().unwrap();
-    let case = write_case(dir.path(), CASE);
+    let case = write_case(dir.path(), CLI_BOX);
     let out = dir.path().join("out");
     let r = solve(&[
         "init",
@@ -132,7 +83,7 @@ print(max(f.keys(), key=lambda k: int(k.split("#")[1])))
 #[test]
 fn restart_continues_bitwise_identically() {
     let dir = tempfile::tempdir().unwrap();
-    let case = write_case(dir.path(), CASE);
+    let case = write_case(dir.path(), CLI_BOX);
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
     let c = case.to_str().unwrap();
     let r = solve(&["run", c, "--out", a.to_str().unwrap(), "--steps", "40"]);
@@ -165,9 +116,12 @@ fn blow_up_stops_with_a_diagnosis_and_keeps_the_last_good_output() {
     // An acoustic CFL factor of 8 is far beyond the stability limit.
     let case = write_case(
         dir.path(),
-        &CASE.replace(
-            "output_interval = 0.01 }",
-            "output_interval = 0.002, cfl = 8.0 }",
+        &edit(
+            CLI_BOX,
+            &[(
+                "output_interval = 0.01 }",
+                "output_interval = 0.002, cfl = 8.0 }",
+            )],
         ),
     );
     let out = dir.path().join("out");
@@ -207,7 +161,7 @@ fn bad_case_files_fail_with_the_key_named() {
     let dir = tempfile::tempdir().unwrap();
     let case = write_case(
         dir.path(),
-        &CASE.replace("gamma = 7.0", "gamma = 7.0\ncolour = 1"),
+        &edit(CLI_BOX, &[("gamma = 7.0", "gamma = 7.0\ncolour = 1")]),
     );
     let r = solve(&[
         "init",

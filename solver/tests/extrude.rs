@@ -1,78 +1,19 @@
 //! `sph-solve extrude`: the slab conserves mass, every layer reproduces the 2D state, ids are
 //! fresh and unique, and a 3D run continues from the slab keeping it z-invariant.
 
+mod common;
+
+use common::{cases, col, solve_ok, BIN};
 use sph_h5part::Reader;
-use std::path::Path;
 use std::process::Command;
-
-const BIN: &str = env!("CARGO_BIN_EXE_sph-solve");
-
-fn case(dimension: usize) -> String {
-    let (min, max, per, fill) = if dimension == 2 {
-        (
-            "[0.0, 0.0]",
-            "[0.32, 0.32]",
-            "[true, true]",
-            "min = [-1.0, -1.0], max = [2.0, 2.0]",
-        )
-    } else {
-        (
-            "[0.0, 0.0, 0.0]",
-            "[0.32, 0.32, 0.04]",
-            "[true, true, true]",
-            "min = [-1.0, -1.0, -1.0], max = [2.0, 2.0, 2.0]",
-        )
-    };
-    format!(
-        r#"name = "slab"
-dimension = {dimension}
-dx = 0.01
-domain = {{ min = {min}, max = {max}, periodic = {per} }}
-physics = {{ background_pressure = 1000.0, reference_velocity = 0.5 }}
-time = {{ end_time = 1.0, output_interval = 1.0 }}
-[[phase]]
-name = "water"
-kind = "liquid"
-rest_density = 1000.0
-viscosity = 1.0e-3
-gamma = 7.0
-[[fluid]]
-phase = "water"
-shape = {{ type = "box", {fill} }}
-velocity = {{ type = "taylor-green", amplitude = 0.5, length = 0.32 }}
-"#
-    )
-}
-
-fn solve(args: &[&str]) -> std::process::Output {
-    let out = Command::new(BIN)
-        .args(args)
-        .output()
-        .expect("run sph-solve");
-    assert!(
-        out.status.success(),
-        "sph-solve {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
-fn col(file: &Path, step: u64, name: &str) -> Vec<f64> {
-    Reader::open(file)
-        .unwrap()
-        .step(step)
-        .unwrap()
-        .read(name)
-        .unwrap()
-}
 
 #[test]
 fn extruded_slab_conserves_mass_and_repeats_the_2d_state() {
     let dir = tempfile::tempdir().unwrap();
     let c2 = dir.path().join("c2.toml");
-    std::fs::write(&c2, case(2)).unwrap();
+    std::fs::write(&c2, cases::slab(2)).unwrap();
     let run2 = dir.path().join("run2");
-    solve(&[
+    solve_ok(&[
         "run",
         c2.to_str().unwrap(),
         "--out",
@@ -85,7 +26,7 @@ fn extruded_slab_conserves_mass_and_repeats_the_2d_state() {
     std::fs::create_dir_all(&slab_dir).unwrap();
     let f3 = slab_dir.join("slab.h5part");
     // A chunk that does not divide the particle count exercises the chunk seams.
-    solve(&[
+    solve_ok(&[
         "extrude",
         f2.to_str().unwrap(),
         "--step",
@@ -154,8 +95,8 @@ fn extruded_slab_conserves_mass_and_repeats_the_2d_state() {
     drop(s3);
     drop(r3);
     let c3 = dir.path().join("c3.toml");
-    std::fs::write(&c3, case(3)).unwrap();
-    solve(&[
+    std::fs::write(&c3, cases::slab(3)).unwrap();
+    solve_ok(&[
         "run",
         c3.to_str().unwrap(),
         "--restart",
@@ -177,9 +118,9 @@ fn extruded_slab_conserves_mass_and_repeats_the_2d_state() {
 fn bad_extrusion_input_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let c2 = dir.path().join("c2.toml");
-    std::fs::write(&c2, case(2)).unwrap();
+    std::fs::write(&c2, cases::slab(2)).unwrap();
     let run2 = dir.path().join("run2");
-    solve(&[
+    solve_ok(&[
         "init",
         c2.to_str().unwrap(),
         "--out",

@@ -37,6 +37,8 @@ pub(crate) struct Buffers {
     /// Halo: records sent to / received from each rank.
     halo_send: Vec<Count>,
     halo_recv: Vec<Count>,
+    /// Halo: index of the first received ghost (the owned count when the halo was made).
+    halo_base: usize,
     /// Per destination while building the halo: (owned index, shifted position).
     halo_dest: Vec<Vec<(u32, [Real; 3])>>,
     /// Migration: owned particles sent away, dropped by the next compaction.
@@ -256,6 +258,7 @@ pub(crate) fn halo<const D: usize>(
     flatten(b);
     let seconds = all_to_all(world, b, false);
     let rec = 2 * D + 3;
+    b.halo_base = parts.n_real;
     b.halo_recv.clear();
     b.halo_recv
         .extend(b.recv_counts.iter().map(|&c| c / rec as Count));
@@ -311,6 +314,31 @@ pub(crate) fn refresh<const D: usize>(
         parts.rho[g] = r[1];
         parts.p[g] = r[2];
         parts.vel[g] = std::array::from_fn(|d| r[3 + d]);
+    }
+    seconds
+}
+
+/// Refresh a vector field of the remote ghosts from their owners (the interface normals of the
+/// surface tension), after [`halo`] in the same step: `v` covers owned particles and ghosts.
+pub(crate) fn refresh_vectors<const D: usize>(
+    world: &SimpleCommunicator,
+    v: &mut [Vector<D>],
+    b: &mut Buffers,
+) -> f64 {
+    b.send.clear();
+    for &i in &b.halo_idx {
+        b.send.extend_from_slice(&v[i as usize]);
+    }
+    b.send_counts.clear();
+    b.send_counts
+        .extend(b.halo_send.iter().map(|&c| c * D as Count));
+    b.recv_counts.clear();
+    b.recv_counts
+        .extend(b.halo_recv.iter().map(|&c| c * D as Count));
+    let seconds = all_to_all(world, b, true);
+    let base = b.halo_base;
+    for (k, r) in b.recv.chunks_exact(D).enumerate() {
+        v[base + k] = std::array::from_fn(|d| r[d]);
     }
     seconds
 }

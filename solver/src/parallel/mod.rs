@@ -5,7 +5,7 @@
 //!
 //! A [`Simulation`] runs serially unless an [`Exchange`] is attached
 //! ([`Simulation::attach_exchange`]); the attached exchange makes its grid the search grid of
-//! the rank's sub-domain and hooks four calls into the step:
+//! the rank's sub-domain and hooks these calls into the step:
 //! 1. before the compaction: `migrate` — particles that left the sub-domain go to their
 //!    owner (and, when the imbalance exceeds `parallel.rebalance_threshold`, the cuts move);
 //!    the compaction drops the departed in the gather that sorts the rest into cell order;
@@ -14,7 +14,10 @@
 //!    pair loop is unchanged;
 //! 3. at each ghost refresh: `update_ghosts` — σ, ρ, p, v of remote ghosts by message, then
 //!    the local images;
-//! 4. in the Δt: `global_max` of the fastest speed, so every rank takes the same Δt.
+//! 4. in the Δt: `global_max` of the fastest speed, so every rank takes the same Δt;
+//! 5. with surface tension, between the normal and the curvature pass: `refresh_normals` —
+//!    the unit interface normals of the remote ghosts (the curvature of a particle near a cut
+//!    is the divergence of its neighbours' normals).
 //!
 //! Periodic axes that are not split keep the serial local images (`halo.rs`). A rank that fails
 //! stops the job with `MPI_Abort` after printing its message (`sph-solve`'s `main`), so a
@@ -308,4 +311,16 @@ pub(crate) fn global_max<const D: usize>(par: &Option<Exchange<D>>, v: Real) -> 
         .all_reduce_into(&v, &mut out, SystemOperation::max());
     ex.add_time(t0.elapsed().as_secs_f64());
     out
+}
+
+/// Hook 5 (surface tension): the interface normals of the remote ghosts from their owners,
+/// between the normal and the curvature pass.
+pub(crate) fn refresh_normals<const D: usize>(
+    par: &mut Option<Exchange<D>>,
+    normals: &mut [crate::math::Vector<D>],
+) {
+    if let Some(ex) = par {
+        let s = exchange::refresh_vectors(&ex.world, normals, &mut ex.buffers);
+        ex.add_time(s);
+    }
 }

@@ -123,8 +123,11 @@ impl<const D: usize> SurfaceTension<D> {
 
     /// Add the surface-tension force of every owned fluid particle to `force` (a force, not yet
     /// divided by the mass). `sigma` is the number density, `rho` the density; ghosts
-    /// (`n_real..`) image `ghost_source`.
-    pub fn add_forces<K: Kernel<D>>(
+    /// (`n_real..`) image `ghost_source`. `exchange_normals` gets the unit normals (zero where
+    /// not resolved) once the owned ones are final and must fill those of the ghosts that are
+    /// their own source (the MPI halo copies) from their owners; a serial run has none.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_forces<K: Kernel<D>, F: FnMut(&mut [Vector<D>])>(
         &mut self,
         kernel: &K,
         pairs: &PairList,
@@ -136,6 +139,7 @@ impl<const D: usize> SurfaceTension<D> {
         ghost_source: &[u32],
         gradient_scale: Real,
         force: &mut [Vector<D>],
+        mut exchange_normals: F,
     ) {
         let n = pos.len();
         self.gradients(kernel, pairs, pos, phase, sigma, rho, n);
@@ -161,10 +165,13 @@ impl<const D: usize> SurfaceTension<D> {
             }
             self.normal[i] = nh;
         }
+        exchange_normals(&mut self.normal);
+        // A resolved normal is a unit vector and an unresolved one zero, so the flag of a halo
+        // copy follows from its normal.
         for (k, &src) in ghost_source.iter().enumerate() {
             let (g, s) = (n_real + k, src as usize);
             self.normal[g] = self.normal[s];
-            self.resolved[g] = self.resolved[s];
+            self.resolved[g] = self.normal[g] != [0.0; D];
         }
         self.divergence(kernel, pairs, pos, phase, sigma);
         for i in 0..n_real {

@@ -355,6 +355,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 &parts.ghost_source,
                 self.physics.gradient_scale,
                 &mut parts.acc,
+                |normals| crate::parallel::refresh_normals(&mut self.par, normals),
             );
         }
         let mut bad = None;
