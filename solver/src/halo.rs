@@ -3,7 +3,9 @@
 //! received copies to the same region the same way, so the pair loop treats every ghost alike.
 //!
 //! Axes are processed one after another and images of images are made along later axes, which
-//! fills the edge and corner halo cells.
+//! fills the edge and corner halo cells. In a parallel step the images of the owned particles
+//! are made before the MPI halo arrives and those of the halo copies after it
+//! ([`add_periodic_ghosts_from`]); together they are the same set of images.
 
 use crate::cells::CellList;
 use crate::grid::Grid;
@@ -16,13 +18,24 @@ pub fn add_periodic_ghosts<const D: usize>(
     grid: &Grid<D>,
     cells: &mut CellList,
 ) {
+    add_periodic_ghosts_from(parts, grid, cells, 0);
+}
+
+/// Append periodic images of the particles `start..` (and of their images along earlier axes)
+/// only: the images of the MPI halo copies, which arrive after those of the owned particles.
+pub fn add_periodic_ghosts_from<const D: usize>(
+    parts: &mut Particles<D>,
+    grid: &Grid<D>,
+    cells: &mut CellList,
+    start: usize,
+) {
     for d in 0..D {
         if !grid.periodic[d] {
             continue;
         }
         let n = grid.n[d];
         let count = parts.len();
-        for k in 0..count {
+        for k in start..count {
             let c = grid.coords(cells.cell_of[k] as usize);
             let src = if k < parts.n_real {
                 k

@@ -302,6 +302,62 @@ pub fn build_pairs<const D: usize>(
     }
 }
 
+/// Append to `out` the pairs of the cube-centred symmetric build that touch a cell `fresh`
+/// selects (the halo cells whose particles arrived after `out` was built by [`build_pairs`]),
+/// in the traversal order of [`build_pairs`]. With the fresh cells empty during that build,
+/// the two lists together hold every pair of a build over all particles exactly once.
+#[allow(clippy::too_many_arguments)]
+pub fn build_boundary_pairs<const D: usize>(
+    out: &mut PairList,
+    scratch: &mut PairScratch<D>,
+    pos: &[Vector<D>],
+    flags: &[u8],
+    cells: &CellList,
+    grid: &Grid<D>,
+    stencils: &Stencils<D>,
+    cutoff: Real,
+    fresh: impl Fn(&[usize; D]) -> bool,
+) {
+    debug_assert!(out.symmetric);
+    scratch.pos.clear();
+    scratch
+        .pos
+        .extend(cells.order.iter().map(|&i| pos[i as usize]));
+    scratch.flags.clear();
+    scratch
+        .flags
+        .extend(cells.order.iter().map(|&i| flags[i as usize]));
+    let range = |c: usize| cells.cell_start[c] as usize..cells.cell_start[c + 1] as usize;
+    let mut b = Builder {
+        pos: &scratch.pos,
+        flags: &scratch.flags,
+        order: &cells.order,
+        rc2: cutoff * cutoff,
+        out,
+    };
+    for a in 0..grid.cell_count() {
+        let ra = range(a);
+        if ra.is_empty() {
+            continue;
+        }
+        let ca = grid.coords(a);
+        let a_interior = grid.is_interior(&ca);
+        let a_fresh = !a_interior && fresh(&ca);
+        for o in &stencils.half {
+            let Some(cb) = grid.offset(&ca, o) else {
+                continue;
+            };
+            let b_interior = grid.is_interior(&cb);
+            if !a_interior && !b_interior {
+                continue;
+            }
+            if a_fresh || (!b_interior && fresh(&cb)) {
+                b.half_block(ra.clone(), range(grid.linear(&cb)), &mut scratch.hits);
+            }
+        }
+    }
+}
+
 /// The slow, obviously correct twin of [`build_pairs`]: every pair of particles tested.
 pub fn brute_force_pairs<const D: usize>(
     pos: &[Vector<D>],

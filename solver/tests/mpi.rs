@@ -54,6 +54,29 @@ fn multiphase_3d_box_is_the_same_on_1_2_4_ranks() {
     same_on_1_2_4("3D multiphase box", cases::multiphase_box_3d, true);
 }
 
+/// The halo messages overlapped with the interior work or received before it: bitwise the same
+/// states (walls in the dam break; surface-tension normals across ranks and periodic faces in
+/// the 3D box), and both the serial one within the bound.
+#[test]
+fn overlapped_halo_is_bitwise_the_blocking_one() {
+    for (name, text) in [
+        ("dam break", cases::dam_break("per-rank")),
+        ("3D multiphase box", cases::multiphase_box_3d("per-rank")),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let overlapped = write(dir.path(), "a.toml", &text);
+        let blocking = write(dir.path(), "b.toml", &format!("{text}overlap = false\n"));
+        let mut jobs = run_jobs(&dir.path().join("a"), &overlapped, &[1, 4], 20);
+        jobs.extend(run_jobs(&dir.path().join("b"), &blocking, &[4], 20));
+        assert_bitwise(
+            &last_state(&jobs[1].out),
+            &last_state(&jobs[2].out),
+            &format!("{name}: overlapped vs blocking halo on 4 ranks"),
+        );
+        assert_jobs_match(name, &jobs, 20);
+    }
+}
+
 /// With `sorted = false` the compaction keeps the memory order and removes the migrated
 /// particles by itself; 3 ranks give uneven slabs.
 #[test]

@@ -2,13 +2,20 @@
 //! copies one cut-off deep, shifted across split periodic axes) and the ghost refresh of the
 //! fields the force passes read.
 //!
-//! Every exchange is one `MPI_Alltoall` of counts and one `MPI_Alltoallv` of `f64` records
-//! (ids travel as their bit patterns, exactly). The receive order is the senders' rank order
-//! and each sender's particle order, so it is the same in the halo and in its refreshes, and
-//! the whole step is deterministic for a given rank count. With few ranks per job (as here) the
-//! collective costs no more than neighbour messages and cannot deadlock on an asymmetric
-//! neighbour set; the non-blocking overlap of the issue is not done (see BENCHMARKS-mpi.md for
-//! the measured communication share).
+//! Migration is one `MPI_Alltoall` of counts and one `MPI_Alltoallv` of `f64` records (a
+//! particle may go to any rank; ids travel as their bit patterns, exactly). The halo and its
+//! refreshes are point-to-point messages between *neighbours* only: the ranks whose sub-domain
+//! (shifted across split periodic axes) lies within one cut-off — a symmetric relation, so
+//! every rank knows whom to expect even when a message is empty. One message per neighbour and
+//! phase carries all shifts; received ghosts are appended in ascending neighbour rank and each
+//! sender's particle order, the same in the halo and in its refreshes, so a step is
+//! deterministic for a given rank count.
+//!
+//! The halo is non-blocking ([`halo`]): the sends are posted, the caller's interior work runs
+//! (pairs and density among the particles the rank has, [`crate::sim`]), then the ghosts are
+//! received (`MPI_Mprobe` gives each message's size) and appended. With `overlap = false`
+//! the receives complete before the interior work instead: the same arithmetic in the same
+//! order, so both give bitwise identical states.
 
 use super::decomp::Decomposition;
 use crate::cells::CellList;
@@ -16,6 +23,7 @@ use crate::grid::Grid;
 use crate::math::{Real, Vector};
 use crate::particles::Particles;
 use mpi::datatype::{Partition, PartitionMut};
+use mpi::point_to_point::Message;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use mpi::Count;
@@ -34,11 +42,15 @@ pub(crate) struct Buffers {
     recv_displs: Vec<Count>,
     /// Halo: owned particle index of every sent record, in send order.
     halo_idx: Vec<u32>,
-    /// Halo: records sent to / received from each rank.
+    /// The neighbour ranks (ascending) of the current decomposition.
+    neighbours: Vec<usize>,
+    /// Halo: records sent to / received from each neighbour.
     halo_send: Vec<Count>,
     halo_recv: Vec<Count>,
+    /// Per neighbour: the received records.
+    from: Vec<Vec<Real>>,
     /// Halo: index of the first received ghost (the owned count when the halo was made).
-    halo_base: usize,
+    pub(crate) halo_base: usize,
     /// Per destination while building the halo: (owned index, shifted position).
     halo_dest: Vec<Vec<(u32, [Real; 3])>>,
     /// Migration: owned particles sent away, dropped by the next compaction.
@@ -158,12 +170,73 @@ pub(crate) fn remove_dropped<const D: usize>(parts: &mut Particles<D>, b: &mut B
     b.dropped.clear();
 }
 
+const HALO_TAG: i32 = 11;
+const REFRESH_TAG: i32 = 12;
+
+/// Shift choices per axis: ±L only across split periodic axes.
+fn shift_choices<const D: usize>(
+    decomp: &Decomposition<D>,
+    periodic: &[bool; D],
+) -> [&'static [i32]; D] {
+    std::array::from_fn(|d| {
+        if periodic[d] && decomp.dims[d] > 1 {
+            &[0, -1, 1][..]
+        } else {
+            &[0][..]
+        }
+    })
+}
+
+/// The shift vector of combination `k` of `shifts`.
+fn shift_of<const D: usize>(shifts: &[&[i32]; D], k: usize) -> [i32; D] {
+    let mut rest = k;
+    std::array::from_fn(|d| {
+        let s = shifts[d][rest % shifts[d].len()];
+        rest /= shifts[d].len();
+        s
+    })
+}
+
+/// Ranks whose sub-domain, shifted by some combination of `shifts`, comes within `cutoff` of
+/// this rank's (open intervals, the same test as the halo's send test; symmetric because the
+/// shift choices are).
+fn neighbours<const D: usize>(
+    decomp: &Decomposition<D>,
+    rank: usize,
+    domain_length: &Vector<D>,
+    periodic: &[bool; D],
+    cutoff: Real,
+    out: &mut Vec<usize>,
+) {
+    out.clear();
+    let shifts = shift_choices(decomp, periodic);
+    let combos: usize = shifts.iter().map(|s| s.len()).product();
+    let (lo, hi) = decomp.sub_box(rank);
+    for r in 0..decomp.size() {
+        let (rlo, rhi) = decomp.sub_box(r);
+        let near = (0..combos).any(|k| {
+            let s = shift_of(&shifts, k);
+            (r != rank || s.iter().any(|&v| v != 0))
+                && (0..D).all(|d| {
+                    let t = s[d] as Real * domain_length[d];
+                    lo[d] + t < rhi[d] + cutoff && hi[d] + t > rlo[d] - cutoff
+                })
+        });
+        if near {
+            out.push(r);
+        }
+    }
+}
+
 /// Halo exchange after the compaction: every owned particle within one cut-off (open) of
-/// another rank's sub-domain, shifted by ±L across split periodic axes, is appended there as a
-/// ghost with its halo cell. Remote ghosts are their own `ghost_source`, so the local periodic
-/// images made afterwards copy them and [`Particles::update_ghosts`] leaves them alone.
+/// another rank's sub-domain, shifted by ±L across split periodic axes, is sent there.
+/// `interior(parts, cells)` runs while the messages fly (after them with `overlap = false`),
+/// on the particles and cells the rank has; then the received copies are appended as ghosts
+/// with their halo cells. Remote ghosts are their own `ghost_source`, so local periodic images
+/// made afterwards copy them and [`Particles::update_ghosts`] leaves them alone. Returns the
+/// interior's result and the seconds in MPI (posting, receiving and waiting).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn halo<const D: usize>(
+pub(crate) fn halo<const D: usize, R>(
     world: &SimpleCommunicator,
     decomp: &Decomposition<D>,
     rank: usize,
@@ -174,21 +247,25 @@ pub(crate) fn halo<const D: usize>(
     grid: &Grid<D>,
     cells: &mut CellList,
     b: &mut Buffers,
-) -> f64 {
+    overlap: bool,
+    interior: impl FnOnce(&mut Particles<D>, &mut CellList) -> R,
+) -> (R, f64) {
     let size = decomp.size();
+    neighbours(
+        decomp,
+        rank,
+        domain_length,
+        periodic,
+        cutoff,
+        &mut b.neighbours,
+    );
     b.halo_dest.resize_with(size, Vec::new);
     for d in &mut b.halo_dest {
         d.clear();
     }
     let (lo, hi) = decomp.sub_box(rank);
-    // Shift choices per axis: ±L only across split periodic axes.
-    let shifts: [&[i32]; D] = std::array::from_fn(|d| {
-        if periodic[d] && decomp.dims[d] > 1 {
-            &[0, -1, 1][..]
-        } else {
-            &[0][..]
-        }
-    });
+    let shifts = shift_choices(decomp, periodic);
+    let combos: usize = shifts.iter().map(|s| s.len()).product();
     let mut cand: [Vec<usize>; D] = std::array::from_fn(|_| Vec::new());
     for i in 0..parts.n_real {
         let x = parts.pos[i];
@@ -197,14 +274,8 @@ pub(crate) fn halo<const D: usize>(
         if !near {
             continue;
         }
-        let combos: usize = shifts.iter().map(|s| s.len()).product();
         for k in 0..combos {
-            let mut rest = k;
-            let mut s = [0i32; D];
-            for d in 0..D {
-                s[d] = shifts[d][rest % shifts[d].len()];
-                rest /= shifts[d].len();
-            }
+            let s = shift_of(&shifts, k);
             let y: Vector<D> = std::array::from_fn(|d| x[d] + s[d] as Real * domain_length[d]);
             let mut any = true;
             for d in 0..D {
@@ -238,13 +309,15 @@ pub(crate) fn halo<const D: usize>(
             }
         }
     }
-    b.dest.resize_with(size, Vec::new);
+    let nn = b.neighbours.len();
+    b.dest.resize_with(nn, Vec::new);
+    b.from.resize_with(nn, Vec::new);
     b.halo_idx.clear();
     b.halo_send.clear();
-    for (r, list) in b.halo_dest.iter().enumerate() {
-        let out = &mut b.dest[r];
+    for (k, &r) in b.neighbours.iter().enumerate() {
+        let out = &mut b.dest[k];
         out.clear();
-        for &(i, y) in list {
+        for &(i, y) in &b.halo_dest[r] {
             let i = i as usize;
             b.halo_idx.push(i as u32);
             out.extend_from_slice(&y[..D]);
@@ -253,16 +326,54 @@ pub(crate) fn halo<const D: usize>(
             out.push(parts.phase[i] as Real);
             out.push(f64::from_bits(parts.particle_id[i]));
         }
-        b.halo_send.push(list.len() as Count);
+        b.halo_send.push(b.halo_dest[r].len() as Count);
     }
-    flatten(b);
-    let seconds = all_to_all(world, b, false);
+    debug_assert!((0..size).all(|r| b.halo_dest[r].is_empty() || b.neighbours.contains(&r)));
+    let (dest, from, nbrs) = (&b.dest, &mut b.from, &b.neighbours);
+    let mut seconds = 0.0;
+    let receive_all = |from: &mut Vec<Vec<Real>>| {
+        for (k, &r) in nbrs.iter().enumerate() {
+            let (msg, status): (Message, _) = world
+                .process_at_rank(r as i32)
+                .matched_probe_with_tag(HALO_TAG);
+            let buf = &mut from[k];
+            buf.clear();
+            buf.resize(status.count(Real::equivalent_datatype()) as usize, 0.0);
+            msg.matched_receive_into(&mut buf[..]);
+        }
+    };
+    let result = mpi::request::scope(|scope| {
+        let t0 = Instant::now();
+        let sends: Vec<_> = nbrs
+            .iter()
+            .zip(dest)
+            .map(|(&r, d)| {
+                world
+                    .process_at_rank(r as i32)
+                    .immediate_send_with_tag(scope, &d[..], HALO_TAG)
+            })
+            .collect();
+        if !overlap {
+            receive_all(from);
+        }
+        seconds += t0.elapsed().as_secs_f64();
+        let result = interior(parts, cells);
+        let t0 = Instant::now();
+        if overlap {
+            receive_all(from);
+        }
+        for s in sends {
+            s.wait();
+        }
+        seconds += t0.elapsed().as_secs_f64();
+        result
+    });
     let rec = 2 * D + 3;
-    b.halo_base = parts.n_real;
+    b.halo_base = parts.len();
     b.halo_recv.clear();
     b.halo_recv
-        .extend(b.recv_counts.iter().map(|&c| c / rec as Count));
-    for r in b.recv.chunks_exact(rec) {
+        .extend(b.from.iter().map(|f| (f.len() / rec) as Count));
+    for r in b.from.iter().flat_map(|f| f.chunks_exact(rec)) {
         let x: Vector<D> = std::array::from_fn(|d| r[d]);
         let v: Vector<D> = std::array::from_fn(|d| r[D + d]);
         let g = parts.len();
@@ -282,7 +393,45 @@ pub(crate) fn halo<const D: usize>(
         });
         cells.cell_of.push(grid.linear(&c) as u32);
     }
-    seconds
+    (result, seconds)
+}
+
+/// Exchange `rec` reals per halo record with the neighbours: `b.send` holds the records of
+/// `b.halo_idx` (grouped by neighbour), `b.recv` receives those of the remote ghosts.
+/// Returns the seconds spent.
+fn exchange_records(world: &SimpleCommunicator, b: &mut Buffers, rec: usize) -> f64 {
+    let t0 = Instant::now();
+    let total: Count = b.halo_recv.iter().sum();
+    b.recv.clear();
+    b.recv.resize(total as usize * rec, 0.0);
+    let (send, recv) = (&b.send, &mut b.recv);
+    mpi::request::scope(|scope| {
+        let mut requests = Vec::with_capacity(2 * b.neighbours.len());
+        let mut rest = &mut recv[..];
+        for (&r, &c) in b.neighbours.iter().zip(&b.halo_recv) {
+            let (mine, tail) = rest.split_at_mut(c as usize * rec);
+            rest = tail;
+            requests.push(
+                world
+                    .process_at_rank(r as i32)
+                    .immediate_receive_into_with_tag(scope, mine, REFRESH_TAG),
+            );
+        }
+        let mut at = 0;
+        for (&r, &c) in b.neighbours.iter().zip(&b.halo_send) {
+            let n = c as usize * rec;
+            requests.push(world.process_at_rank(r as i32).immediate_send_with_tag(
+                scope,
+                &send[at..at + n],
+                REFRESH_TAG,
+            ));
+            at += n;
+        }
+        for q in requests {
+            q.wait();
+        }
+    });
+    t0.elapsed().as_secs_f64()
 }
 
 /// Refresh σ, ρ, p and v of the remote ghosts from their owners (the second halo exchange).
@@ -300,14 +449,8 @@ pub(crate) fn refresh<const D: usize>(
         b.send.push(parts.p[i]);
         b.send.extend_from_slice(&parts.vel[i]);
     }
-    b.send_counts.clear();
-    b.send_counts
-        .extend(b.halo_send.iter().map(|&c| c * rec as Count));
-    b.recv_counts.clear();
-    b.recv_counts
-        .extend(b.halo_recv.iter().map(|&c| c * rec as Count));
-    let seconds = all_to_all(world, b, true);
-    let base = parts.n_real;
+    let seconds = exchange_records(world, b, rec);
+    let base = b.halo_base;
     for (k, r) in b.recv.chunks_exact(rec).enumerate() {
         let g = base + k;
         parts.sigma[g] = r[0];
@@ -329,13 +472,7 @@ pub(crate) fn refresh_vectors<const D: usize>(
     for &i in &b.halo_idx {
         b.send.extend_from_slice(&v[i as usize]);
     }
-    b.send_counts.clear();
-    b.send_counts
-        .extend(b.halo_send.iter().map(|&c| c * D as Count));
-    b.recv_counts.clear();
-    b.recv_counts
-        .extend(b.halo_recv.iter().map(|&c| c * D as Count));
-    let seconds = all_to_all(world, b, true);
+    let seconds = exchange_records(world, b, D);
     let base = b.halo_base;
     for (k, r) in b.recv.chunks_exact(D).enumerate() {
         v[base + k] = std::array::from_fn(|d| r[d]);

@@ -10,8 +10,10 @@
 //!    owner (and, when the imbalance exceeds `parallel.rebalance_threshold`, the cuts move);
 //!    the compaction drops the departed in the gather that sorts the rest into cell order;
 //! 2. after the compaction: `add_halo` — ghost copies from the neighbours (shifted across
-//!    split periodic axes) appended to the ghost region before the local periodic images, so the
-//!    pair loop is unchanged;
+//!    split periodic axes) appended to the ghost region after the local periodic images of the
+//!    owned particles; while they fly the rank builds the pairs and density among what it has
+//!    (the interior), then the pairs touching the remote ghosts (the boundary layer,
+//!    [`crate::pairs::build_boundary_pairs`]) and their density terms are added;
 //! 3. at each ghost refresh: `update_ghosts` — σ, ρ, p, v of remote ghosts by message, then
 //!    the local images;
 //! 4. in the Δt: `global_max` of the fastest speed, so every rank takes the same Δt;
@@ -65,6 +67,7 @@ pub struct Exchange<const D: usize> {
     threshold: Real,
     interval: u64,
     last_rebalance: u64,
+    overlap: bool,
     buffers: Buffers,
     hist: [Vec<u64>; D],
     /// Seconds spent in MPI calls of the step (messages and the waiting they include).
@@ -135,6 +138,7 @@ impl<const D: usize> Exchange<D> {
             threshold: spec.rebalance_threshold,
             interval: spec.rebalance_interval,
             last_rebalance: step,
+            overlap: spec.overlap,
             buffers: Buffers::default(),
             hist: std::array::from_fn(|_| Vec::new()),
             comm_seconds: Cell::new(0.0),
@@ -261,17 +265,19 @@ pub(crate) fn dropped<const D: usize>(par: &Option<Exchange<D>>) -> &[bool] {
     par.as_ref().map_or(&[], |ex| &ex.buffers.dropped)
 }
 
-/// Hook 2: remote ghosts after the compaction (before the local periodic images).
-pub(crate) fn add_halo<const D: usize>(
+/// Hook 2: remote ghosts after the compaction, appended after the particles the rank has;
+/// `interior` runs while the messages fly ([`exchange::halo`]). Serially it just runs.
+pub(crate) fn add_halo<const D: usize, R>(
     par: &mut Option<Exchange<D>>,
     parts: &mut Particles<D>,
     grid: &Grid<D>,
     cells: &mut CellList,
-) {
+    interior: impl FnOnce(&mut Particles<D>, &mut CellList) -> R,
+) -> R {
     let Some(ex) = par else {
-        return;
+        return interior(parts, cells);
     };
-    let s = exchange::halo(
+    let (r, s) = exchange::halo(
         &ex.world,
         &ex.decomp,
         ex.rank,
@@ -282,8 +288,16 @@ pub(crate) fn add_halo<const D: usize>(
         grid,
         cells,
         &mut ex.buffers,
+        ex.overlap,
+        interior,
     );
     ex.add_time(s);
+    r
+}
+
+/// The index of the first remote ghost of this step (the particle count in a serial run).
+pub(crate) fn halo_start<const D: usize>(par: &Option<Exchange<D>>, parts: &Particles<D>) -> usize {
+    par.as_ref().map_or(parts.len(), |ex| ex.buffers.halo_base)
 }
 
 /// Hook 3: refresh of the ghosts' σ, ρ, p, v (remote by message, then local images);
@@ -324,3 +338,6 @@ pub(crate) fn refresh_normals<const D: usize>(
         ex.add_time(s);
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -21,6 +21,9 @@ fn d_threshold() -> Real {
 fn d_interval() -> u64 {
     20
 }
+fn d_overlap() -> bool {
+    true
+}
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -36,6 +39,10 @@ pub struct ParallelSpec {
     pub rebalance_interval: u64,
     #[serde(default)]
     pub output: OutputSplit,
+    /// Overlap the halo messages with the interior pairs and density (`false`: receive first;
+    /// the states are bitwise the same, [`super::exchange`]).
+    #[serde(default = "d_overlap")]
+    pub overlap: bool,
 }
 
 impl Default for ParallelSpec {
@@ -45,6 +52,7 @@ impl Default for ParallelSpec {
             rebalance_threshold: d_threshold(),
             rebalance_interval: d_interval(),
             output: OutputSplit::default(),
+            overlap: d_overlap(),
         }
     }
 }

@@ -13,15 +13,27 @@ pub fn number_density<const D: usize, K: Kernel<D>>(
     sigma: &mut [Real],
 ) {
     sigma.fill(kernel.w(0.0));
-    if pairs.symmetric {
-        for &[i, j] in &pairs.fluid {
+    add_number_density(kernel, &pairs.fluid, pairs.symmetric, pos, sigma);
+}
+
+/// Add the terms of `fluid` pairs to σ (the boundary pairs of a parallel step after the
+/// interior ones, [`crate::sim`]).
+pub fn add_number_density<const D: usize, K: Kernel<D>>(
+    kernel: &K,
+    fluid: &[[u32; 2]],
+    symmetric: bool,
+    pos: &[Vector<D>],
+    sigma: &mut [Real],
+) {
+    if symmetric {
+        for &[i, j] in fluid {
             let (i, j) = (i as usize, j as usize);
             let w = kernel.w(norm2(&sub(&pos[i], &pos[j])).sqrt());
             sigma[i] += w;
             sigma[j] += w;
         }
     } else {
-        for &[i, j] in &pairs.fluid {
+        for &[i, j] in fluid {
             let (i, j) = (i as usize, j as usize);
             sigma[i] += kernel.w(norm2(&sub(&pos[i], &pos[j])).sqrt());
         }

@@ -21,14 +21,15 @@ pub use timers::{Phase as TimerPhase, Timers};
 use crate::boundaries::PermeableBoundaries;
 use crate::cells::{CellList, Compactor};
 use crate::grid::Grid;
-use crate::halo::add_periodic_ghosts;
+use crate::halo::{add_periodic_ghosts, add_periodic_ghosts_from};
 use crate::kernel::Kernel;
 use crate::math::{norm, norm2, Real, Vector};
 use crate::pairs::{
-    build_pairs, role_flags, PairList, PairOrder, PairScratch, Stencils, OWNED_FLUID, OWNED_WALL,
+    build_boundary_pairs, build_pairs, role_flags, PairList, PairOrder, PairScratch, Stencils,
+    OWNED_FLUID, OWNED_WALL,
 };
 use crate::particles::{Particles, PhaseTable};
-use crate::physics::density::number_density;
+use crate::physics::density::{add_number_density, number_density};
 use crate::physics::eos::{tait_table, Tait};
 use crate::physics::forces::{pair_forces, pair_viscosity_table, ForceFactors};
 use crate::physics::shifting::{consistency_sums, shift};
@@ -263,33 +264,21 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         );
         self.timers.stop(TimerPhase::Compact, t0);
 
-        let t0 = self.timers.start();
-        crate::parallel::add_halo(&mut self.par, parts, &self.grid, &mut ws.cells);
-        add_periodic_ghosts(parts, &self.grid, &mut ws.cells);
-        ws.cells.build(self.grid.cell_count());
-        role_flags(parts, &self.phases, &mut ws.flags);
+        if self.par.is_some()
+            && self.switches.pairs == PairOrder::CubeCentred
+            && self.switches.symmetric
+        {
+            self.neighbours_split();
+        } else {
+            self.neighbours_whole();
+        }
+        let ws = &mut self.ws;
+        let parts = &mut self.parts;
         ws.walls.clear();
         ws.walls
             .extend((0..parts.n_real as u32).filter(|&i| ws.flags[i as usize] & OWNED_WALL != 0));
-        self.timers.stop(TimerPhase::CellList, t0);
 
         let t0 = self.timers.start();
-        build_pairs(
-            &mut ws.pairs,
-            &mut ws.pair_scratch,
-            &parts.pos,
-            &ws.flags,
-            &ws.cells,
-            &self.grid,
-            &self.stencils,
-            self.kernel.cutoff(),
-            self.switches.pairs,
-            self.switches.symmetric,
-        );
-        self.timers.stop(TimerPhase::Pairs, t0);
-
-        let t0 = self.timers.start();
-        number_density(&self.kernel, &ws.pairs, &parts.pos, &mut parts.sigma);
         let pb = self.physics.background_pressure;
         for i in 0..parts.n_real {
             if ws.flags[i] & OWNED_FLUID != 0 {
@@ -393,6 +382,113 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             self.timers.stop(TimerPhase::Shifting, t0);
         }
         Ok(())
+    }
+
+    /// Ghosts, cell list, pair lists and σ in one piece (serial runs, and parallel runs with
+    /// the pair switches off their default): the remote ghosts arrive first.
+    fn neighbours_whole(&mut self) {
+        let ws = &mut self.ws;
+        let parts = &mut self.parts;
+        let t0 = self.timers.start();
+        crate::parallel::add_halo(&mut self.par, parts, &self.grid, &mut ws.cells, |_, _| ());
+        add_periodic_ghosts(parts, &self.grid, &mut ws.cells);
+        ws.cells.build(self.grid.cell_count());
+        role_flags(parts, &self.phases, &mut ws.flags);
+        self.timers.stop(TimerPhase::CellList, t0);
+
+        let t0 = self.timers.start();
+        build_pairs(
+            &mut ws.pairs,
+            &mut ws.pair_scratch,
+            &parts.pos,
+            &ws.flags,
+            &ws.cells,
+            &self.grid,
+            &self.stencils,
+            self.kernel.cutoff(),
+            self.switches.pairs,
+            self.switches.symmetric,
+        );
+        self.timers.stop(TimerPhase::Pairs, t0);
+        let t0 = self.timers.start();
+        number_density(&self.kernel, &ws.pairs, &parts.pos, &mut parts.sigma);
+        self.timers.stop(TimerPhase::Density, t0);
+    }
+
+    /// The same for a parallel run, split so the halo messages overlap the interior: while
+    /// they fly, the local periodic images, cells, pairs and σ of the particles the rank has;
+    /// then the images of the remote ghosts, the pairs touching their cells and their σ terms.
+    /// Whether the messages overlap or are received first, the arithmetic is the same.
+    fn neighbours_split(&mut self) {
+        let ws = &mut self.ws;
+        let grid = &self.grid;
+        let (kernel, phases, stencils) = (&self.kernel, &self.phases, &self.stencils);
+        let cutoff = kernel.cutoff();
+        let timers = &mut self.timers;
+        crate::parallel::add_halo(
+            &mut self.par,
+            &mut self.parts,
+            grid,
+            &mut ws.cells,
+            |parts, cells| {
+                let t0 = timers.start();
+                add_periodic_ghosts(parts, grid, cells);
+                cells.build(grid.cell_count());
+                role_flags(parts, phases, &mut ws.flags);
+                timers.stop(TimerPhase::CellList, t0);
+                let t0 = timers.start();
+                build_pairs(
+                    &mut ws.pairs,
+                    &mut ws.pair_scratch,
+                    &parts.pos,
+                    &ws.flags,
+                    cells,
+                    grid,
+                    stencils,
+                    cutoff,
+                    PairOrder::CubeCentred,
+                    true,
+                );
+                timers.stop(TimerPhase::Pairs, t0);
+                let t0 = timers.start();
+                number_density(kernel, &ws.pairs, &parts.pos, &mut parts.sigma);
+                timers.stop(TimerPhase::Density, t0);
+            },
+        );
+        let parts = &mut self.parts;
+        let t0 = timers.start();
+        let start = crate::parallel::halo_start(&self.par, parts);
+        add_periodic_ghosts_from(parts, grid, &mut ws.cells, start);
+        ws.cells.build(grid.cell_count());
+        role_flags(parts, phases, &mut ws.flags);
+        timers.stop(TimerPhase::CellList, t0);
+        let t0 = timers.start();
+        let interior = ws.pairs.fluid.len();
+        // The remote ghosts sit in the halo layers of the axes without local images.
+        let fresh = |c: &[usize; D]| {
+            (0..D).any(|d| !grid.periodic[d] && (c[d] == 0 || c[d] == grid.n[d] + 1))
+        };
+        build_boundary_pairs(
+            &mut ws.pairs,
+            &mut ws.pair_scratch,
+            &parts.pos,
+            &ws.flags,
+            &ws.cells,
+            grid,
+            stencils,
+            cutoff,
+            fresh,
+        );
+        timers.stop(TimerPhase::Pairs, t0);
+        let t0 = timers.start();
+        add_number_density(
+            kernel,
+            &ws.pairs.fluid[interior..],
+            true,
+            &parts.pos,
+            &mut parts.sigma,
+        );
+        timers.stop(TimerPhase::Density, t0);
     }
 
     /// Move the owned fluid particles by their shifts over a step `dt` (after the forces of the

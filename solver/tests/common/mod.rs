@@ -288,6 +288,21 @@ pub fn assert_same(a: &State, b: &State, what: &str) {
     }
 }
 
+/// Same ids, phases, step and bitwise the same time and fields.
+pub fn assert_bitwise(a: &State, b: &State, what: &str) {
+    assert_eq!(a.ids, b.ids, "{what}: different particle sets");
+    assert_eq!(a.phase, b.phase, "{what}: different phases");
+    assert_eq!(a.step, b.step, "{what}: different solver steps");
+    assert_eq!(a.time.to_bits(), b.time.to_bits(), "{what}: times");
+    for (k, name) in FIELDS.iter().enumerate() {
+        let same = a.fields[k]
+            .iter()
+            .zip(&b.fields[k])
+            .all(|(x, y)| x.to_bits() == y.to_bits());
+        assert!(same, "{what}: field {name} differs");
+    }
+}
+
 /// Every attribute and dataset of two files bitwise equal, except the case text (which names
 /// the output split).
 pub fn assert_identical_files(a: &Path, b: &Path) {
