@@ -87,6 +87,18 @@ enum Command {
         /// Timed steps (--mpi, --mpi-scaling).
         #[arg(long, default_value_t = 20)]
         steps: u64,
+        /// Time this case instead of the box (--mpi; --mpi-scaling: the strong series).
+        #[arg(long)]
+        case: Option<PathBuf>,
+        /// Receive the halo before the interior work instead of overlapping it (--mpi).
+        #[arg(long)]
+        blocking: bool,
+        /// Repetitions of each --mpi-scaling job (alternating blocking and overlapped halos).
+        #[arg(long, default_value_t = 1)]
+        repeat: usize,
+        /// Which --mpi-scaling series to run.
+        #[arg(long, value_enum, default_value_t = sph_solver::parallel::bench::Series::Both)]
+        series: sph_solver::parallel::bench::Series,
     },
     /// Run every validation case at full resolution and write the report and plots.
     Validate {
@@ -239,16 +251,25 @@ fn real_main(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<()> 
             side,
             weak_side,
             steps,
+            case,
+            blocking,
+            repeat,
+            series,
         } => {
+            use sph_solver::parallel::bench::{self, Workload};
+            let what = match case {
+                Some(path) => Workload::Case(path),
+                None => Workload::Box { side },
+            };
             if mpi {
-                let f = sph_solver::parallel::bench::bench_job(world, side, steps)
+                let f = bench::bench_job(world, &what, steps, !blocking)
                     .map_err(|e| anyhow::anyhow!("{e}"))?;
                 if root {
                     println!("{f}");
                 }
             } else if mpi_scaling {
                 let exe = std::env::current_exe().context("locating sph-solve")?;
-                sph_solver::parallel::bench::scaling(&exe, side, weak_side, steps)
+                bench::scaling(&exe, &what, weak_side, steps, repeat.max(1), series)
                     .map_err(|e| anyhow::anyhow!("{e}"))?;
             } else {
                 sph_solver::bench::run_benchmarks(quick)?
