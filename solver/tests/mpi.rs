@@ -47,6 +47,13 @@ fn oscillating_droplet_is_the_same_on_1_2_4_ranks() {
     same_on_1_2_4("oscillating droplet", cases::oscillating_droplet, false);
 }
 
+/// Wetting: the contact-angle correction of the normals reads the wall neighbours' fields
+/// across ranks.
+#[test]
+fn contact_angle_is_the_same_on_1_2_4_ranks() {
+    same_on_1_2_4("contact angle", cases::contact_angle, false);
+}
+
 /// Two phases at density ratio 10 with surface tension in 3D; the droplet straddles the
 /// periodic x faces, so interfaces cross both the cuts and the periodic images.
 #[test]

@@ -82,6 +82,18 @@ pub fn oscillating_droplet(split: &str) -> String {
     parallel(&text, split, "")
 }
 
+/// The contact-angle case (a droplet on a wall, surface tension and wetting) at dx = 0.02.
+pub fn contact_angle(split: &str) -> String {
+    let text = edit(
+        &sample("contact-angle-2d"),
+        &[
+            ("dx = 0.01", "dx = 0.02"),
+            ("output_interval = 0.05", "output_interval = 10.0"),
+        ],
+    );
+    parallel(&text, split, "")
+}
+
 /// The periodic two-phase 3D box (density ratio 10, surface tension, a droplet across the
 /// periodic x faces, random velocities) at 16³ particles.
 pub fn multiphase_box_3d(split: &str) -> String {
