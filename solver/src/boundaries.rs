@@ -9,13 +9,22 @@
 //!   becomes an ordinary fluid particle (counted as *in*) and a new buffer particle of the same
 //!   phase and mass is spawned one buffer length upstream (the length is a whole number of dx,
 //!   so the lattice continues seamlessly), with a fresh particle id.
-//! - **Outlet.** A buffer box downstream of the outlet face. Particles inside keep their
-//!   velocity (zero acceleration, so the truncated support at the end of the buffer does not
-//!   suck or push the flow) and are deleted (counted as *out*) once they pass the plane of its
-//!   downstream face, or leave the box across the flow (a particle that drifts into a wall
-//!   inside the outlet no longer feels the wall; letting it go would stop the run as an escape).
-//!   Zeroing only the along-flow acceleration instead let the outlet particles rearrange: the
-//!   channel's outlet profile error rose from 5.3 % to 21 %.
+//!   Its pressure is extrapolated from the fluid next to the face (zero gradient,
+//!   [`face`]): with the pressure of its lattice instead, the fluid behind the face had to
+//!   carry the whole pressure drop of the channel as a jump against the buffer.
+//! - **Outlet.** A buffer box downstream of the outlet face. Particles inside have a prescribed
+//!   pressure (`pressure`, default the background pressure) and the velocity extrapolated from
+//!   the fluid next to the face (zero gradient), and zero acceleration; they are deleted
+//!   (counted as *out*) once they pass the plane of its downstream face, or leave the box
+//!   across the flow (a particle that drifts into a wall inside the outlet no longer feels the
+//!   wall; letting it go would stop the run as an escape). This is the outlet of Tafuni et al.
+//!   (2018) at zeroth order. The outlet of the previous version froze the velocity a particle
+//!   entered with and summed its density like any fluid particle: nothing then fixed the
+//!   pressure level, particles piled up in front of the buffer (the channel's outlet profile
+//!   was 5.3 % off the inlet parabola at t = 0.3 s and the run went unstable after 0.5 s).
+//! - Both buffers must be at least two cut-offs long in the flow direction, so every buffer
+//!   particle the fluid sees has a full kernel support (a truncated support lowers σ and so
+//!   raises p/σ² in the pair force).
 //!
 //! Membership is by position only, so a restart needs no extra state. Mass is then balanced
 //! exactly: the fluid mass outside the inlet buffers changes only by the masses counted in and
@@ -23,12 +32,24 @@
 //! Choices: fluid that flows back across an inlet face into its buffer is deleted and counted
 //! as *out* (as a buffer particle it would be spawned twice); the
 //! cumulative counts restart from zero in a restarted run (the step attributes of the earlier
-//! run keep theirs); new ids continue from the largest id of the initial state (single rank).
+//! run keep theirs). A particle spawned by the crossing of particle `id` gets the id
+//! `id + 2³²` ([`SPAWN_STRIDE`]): every particle crosses an inlet face outward at most once
+//! (flowing back deletes it), so ids stay unique, and they are the same on any number of ranks
+//! and after a restart, with no counter to keep. The initial ids must be below 2³².
+
+mod face;
 
 use crate::case::multiphase::{Direction, InletSpec, OutletSpec};
 use crate::case::Case;
 use crate::math::{from_slice, Real, Vector};
 use crate::particles::{Particles, PhaseTable};
+use face::FaceBins;
+use mpi::collective::SystemOperation;
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::*;
+
+/// Id offset of a spawned particle from the particle whose crossing spawned it.
+pub const SPAWN_STRIDE: u64 = 1 << 32;
 
 /// Prescribed inflow speed.
 #[derive(Clone, Debug)]
@@ -84,6 +105,16 @@ impl<const D: usize> Buffer<D> {
         }
     }
 
+    /// Signed distance of `x` ahead of the upstream face along the flow direction.
+    fn ahead_of_face(&self, x: &Vector<D>) -> Real {
+        let a = self.direction.axis;
+        if self.direction.positive {
+            self.lo[a] - x[a]
+        } else {
+            x[a] - self.hi[a]
+        }
+    }
+
     /// Is `x` within the transverse extent of the box?
     fn beside(&self, x: &Vector<D>) -> bool {
         (0..D)
@@ -112,14 +143,26 @@ struct Inlet<const D: usize> {
     profile: Profile,
     /// Buffer length along the flow direction.
     length: Real,
+    /// The fluid just downstream of the inlet face.
+    bins: FaceBins<D>,
+}
+
+#[derive(Clone, Debug)]
+struct Outlet<const D: usize> {
+    buffer: Buffer<D>,
+    pressure: Real,
+    /// The fluid just upstream of the outlet face.
+    bins: FaceBins<D>,
 }
 
 /// The inlets and outlets of a case and their running counts.
 #[derive(Clone, Debug, Default)]
 pub struct PermeableBoundaries<const D: usize> {
     inlets: Vec<Inlet<D>>,
-    outlets: Vec<Buffer<D>>,
-    next_id: u64,
+    outlets: Vec<Outlet<D>>,
+    /// Width of the fluid slab next to a face that the buffers extrapolate from.
+    slab: Real,
+    scratch: Vec<Real>,
     /// Particles (and their mass) that entered the domain through an inlet face.
     pub inflow_count: u64,
     pub inflow_mass: Real,
@@ -130,18 +173,20 @@ pub struct PermeableBoundaries<const D: usize> {
 }
 
 impl<const D: usize> PermeableBoundaries<D> {
-    /// The boundaries of `case`; new ids start after the largest id in `parts`.
-    pub fn new(case: &Case, parts: &Particles<D>) -> Self {
+    /// The boundaries of `case`.
+    pub fn new(case: &Case) -> Self {
         let inlets = case
             .inlets
             .iter()
             .map(|s: &InletSpec| {
                 let a = s.direction.axis;
                 let length = ((s.max[a] - s.min[a]) / case.dx).round() * case.dx;
+                let (lo, hi) = (from_slice(&s.min), from_slice(&s.max));
                 Inlet {
+                    bins: FaceBins::new(&lo, &hi, a, case.dx),
                     buffer: Buffer {
-                        lo: from_slice(&s.min),
-                        hi: from_slice(&s.max),
+                        lo,
+                        hi,
                         direction: s.direction,
                     },
                     profile: match s.velocity {
@@ -158,16 +203,23 @@ impl<const D: usize> PermeableBoundaries<D> {
         let outlets = case
             .outlets
             .iter()
-            .map(|s: &OutletSpec| Buffer {
-                lo: from_slice(&s.min),
-                hi: from_slice(&s.max),
-                direction: s.direction,
+            .map(|s: &OutletSpec| {
+                let (lo, hi) = (from_slice(&s.min), from_slice(&s.max));
+                Outlet {
+                    bins: FaceBins::new(&lo, &hi, s.direction.axis, case.dx),
+                    buffer: Buffer {
+                        lo,
+                        hi,
+                        direction: s.direction,
+                    },
+                    pressure: s.pressure.unwrap_or(case.physics.background_pressure),
+                }
             })
             .collect();
         PermeableBoundaries {
             inlets,
             outlets,
-            next_id: parts.particle_id.iter().max().map_or(0, |m| m + 1),
+            slab: case.cutoff(),
             ..Default::default()
         }
     }
@@ -183,6 +235,89 @@ impl<const D: usize> PermeableBoundaries<D> {
     /// Is owned particle position `x` inside an inlet buffer?
     pub fn in_inlet(&self, x: &Vector<D>) -> bool {
         self.inlet_of(x).is_some()
+    }
+
+    fn in_buffer(&self, x: &Vector<D>) -> bool {
+        self.in_inlet(x) || self.outlets.iter().any(|o| o.buffer.contains(x))
+    }
+
+    /// After the equation of state (before the ghost refresh): the pressure of the inlet
+    /// buffer particles from the fluid downstream of the face, the prescribed pressure and
+    /// (with `set_velocity`, in a step but not at the initial force update, so a restart
+    /// continues unchanged) the extrapolated velocity of the outlet buffer particles. A
+    /// collective call under MPI (`world`): the bins are summed over the ranks.
+    pub fn impose(
+        &mut self,
+        phases: &PhaseTable,
+        parts: &mut Particles<D>,
+        world: Option<&SimpleCommunicator>,
+        set_velocity: bool,
+    ) {
+        for b in self.inlets.iter_mut().map(|i| &mut i.bins) {
+            b.clear();
+        }
+        for b in self.outlets.iter_mut().map(|o| &mut o.bins) {
+            b.clear();
+        }
+        let slab = self.slab;
+        for i in 0..parts.n_real {
+            let x = parts.pos[i];
+            if !phases.get(parts.phase[i]).is_fluid() || self.in_buffer(&x) {
+                continue;
+            }
+            let (p, v) = (parts.p[i], parts.vel[i]);
+            let next = |d: Real| d > 0.0 && d <= slab;
+            for inlet in &mut self.inlets {
+                if inlet.buffer.beside(&x) && next(inlet.buffer.past_face(&x)) {
+                    inlet.bins.add(&x, p, &v);
+                }
+            }
+            for outlet in &mut self.outlets {
+                if outlet.buffer.beside(&x) && next(outlet.buffer.ahead_of_face(&x)) {
+                    outlet.bins.add(&x, p, &v);
+                }
+            }
+        }
+        if let Some(world) = world {
+            self.scratch.clear();
+            for b in self.inlets.iter().map(|i| &i.bins) {
+                self.scratch.extend_from_slice(&b.sums);
+            }
+            for b in self.outlets.iter().map(|o| &o.bins) {
+                self.scratch.extend_from_slice(&b.sums);
+            }
+            let mut global = vec![0.0; self.scratch.len()];
+            world.all_reduce_into(&self.scratch[..], &mut global[..], SystemOperation::sum());
+            let mut k = 0;
+            let bins = self
+                .inlets
+                .iter_mut()
+                .map(|i| &mut i.bins)
+                .chain(self.outlets.iter_mut().map(|o| &mut o.bins));
+            for b in bins {
+                let n = b.sums.len();
+                b.sums.copy_from_slice(&global[k..k + n]);
+                k += n;
+            }
+        }
+        for i in 0..parts.n_real {
+            if !phases.get(parts.phase[i]).is_fluid() {
+                continue;
+            }
+            let x = parts.pos[i];
+            if let Some(inlet) = self.inlet_of(&x) {
+                if let Some((p, _)) = inlet.bins.value(&x) {
+                    parts.p[i] = p;
+                }
+            } else if let Some(outlet) = self.outlets.iter().find(|o| o.buffer.contains(&x)) {
+                parts.p[i] = outlet.pressure;
+                if set_velocity {
+                    if let Some((_, v)) = outlet.bins.value(&x) {
+                        parts.vel[i] = v;
+                    }
+                }
+            }
+        }
     }
 
     /// Prescribe the buffer particles after the force pass: inlet particles get the profile
@@ -205,7 +340,7 @@ impl<const D: usize> PermeableBoundaries<D> {
                 vel[i] = [0.0; D];
                 vel[i][inlet.buffer.direction.axis] = u;
                 acc[i] = [0.0; D];
-            } else if self.outlets.iter().any(|b| b.contains(&pos[i])) {
+            } else if self.outlets.iter().any(|o| o.buffer.contains(&pos[i])) {
                 acc[i] = [0.0; D];
             }
         }
@@ -244,9 +379,9 @@ impl<const D: usize> PermeableBoundaries<D> {
                 if crossed_out && b.contains(&before) {
                     let mut y = x;
                     y[a] -= b.sign() * inlet.length;
-                    parts.push(y, v, parts.mass[i], parts.phase[i], self.next_id);
+                    let id = parts.particle_id[i] + SPAWN_STRIDE;
+                    parts.push(y, v, parts.mass[i], parts.phase[i], id);
                     self.keep.push(true);
-                    self.next_id += 1;
                     self.inflow_count += 1;
                     self.inflow_mass += parts.mass[i];
                     spawned += 1;
@@ -268,7 +403,7 @@ impl<const D: usize> PermeableBoundaries<D> {
                 && self
                     .outlets
                     .iter()
-                    .any(|b| b.past_face(x) > 0.0 || b.escaped_across(x))
+                    .any(|o| o.buffer.past_face(x) > 0.0 || o.buffer.escaped_across(x))
             {
                 self.keep[i] = false;
                 self.outflow_count += 1;

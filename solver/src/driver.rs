@@ -217,7 +217,7 @@ pub fn simulation_from_case<const D: usize, K: Kernel<D>>(
         step,
     );
     sim.surface = surface;
-    sim.boundaries = crate::boundaries::PermeableBoundaries::new(case, &sim.parts);
+    sim.boundaries = crate::boundaries::PermeableBoundaries::new(case);
     Ok(sim)
 }
 

@@ -46,23 +46,14 @@ fn oscillating_droplet_period_density_ratio_770() {
     assert_passed(&oscillating_droplet(&case, 0.10).unwrap());
 }
 
-/// Mass balance through the permeable boundaries: particle counts balance exactly and
-/// mass(t) = mass(0) + in − out to round-off after every step.
+/// The channel with a permeable inlet and outlet, run for 2.2 flow-through times (t = 1 s):
+/// the outlet profile within 2 % of the inlet parabola, mass(t) = mass(0) + in − out to
+/// round-off after every step with particle counts that balance exactly, and a particle count
+/// in the channel that stays within 2 % (nothing piles up in front of the outlet).
 #[test]
-fn channel_inlet_outlet_mass_balance_is_exact() {
+fn channel_inlet_outlet_profile_and_mass_balance() {
     let case = sample("channel-inlet-outlet-2d", None).unwrap();
-    let m = channel_inlet_outlet(&case).unwrap();
-    println!("{}", m.summary());
-    assert!(m.checks[1].passed(), "{}", m.summary());
-}
-
-#[test]
-#[ignore = "fails its bar: the outlet profile deviates 5.3 % (bar 2 %) from the inlet parabola at t = 0.3 s, and the run becomes unstable after t = 0.5 s (particles accumulate near the outlet buffer); see the multiphase report"]
-fn channel_inlet_outlet_profile_matches_the_inlet() {
-    let case = sample("channel-inlet-outlet-2d", None).unwrap();
-    let m = channel_inlet_outlet(&case).unwrap();
-    println!("{}", m.summary());
-    assert!(m.checks[0].passed(), "{}", m.summary());
+    assert_passed(&channel_inlet_outlet(&case).unwrap());
 }
 
 /// CI size R/dx = 7.5 (27 000 particles); the 10 % bar for the 3D Laplace jump 2σ/R.

@@ -22,7 +22,11 @@
 //! min = [1.0, 0.0]
 //! max = [1.1, 1.0]
 //! direction = "+x"
+//! pressure = 0.0                   # prescribed pressure in the buffer (default: background)
 //! ```
+//!
+//! Inlet and outlet buffers are at least two cut-offs long in the flow direction
+//! ([`crate::boundaries`] says why); an inlet's length is a whole number of dx.
 //!
 //! Choices the issue leaves open:
 //! - With exactly two fluid phases and one `[[wetting]]` entry, the other phase gets the
@@ -113,6 +117,8 @@ pub struct OutletSpec {
     pub min: Vec<Real>,
     pub max: Vec<Real>,
     pub direction: Direction,
+    /// Pressure of the outlet buffer (default: the background pressure).
+    pub pressure: Option<Real>,
 }
 
 impl InletSpec {
@@ -195,6 +201,19 @@ pub fn capillary_velocity(case: &Case, name: &str) -> Real {
 }
 
 impl Case {
+    fn check_buffer_length(&self, key: &str, length: Real) -> Result<(), CaseError> {
+        if length < 2.0 * self.cutoff() - 1e-12 {
+            return Err(self.invalid(
+                format!("{key}.max"),
+                format!(
+                    "the buffer must be at least two cut-offs ({}) long in the flow direction",
+                    2.0 * self.cutoff()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     pub(crate) fn check_multiphase(&self) -> Result<(), CaseError> {
         let dim = self.dimension;
         let known = |n: &str| self.phases.iter().any(|p| p.name == n);
@@ -307,23 +326,18 @@ impl Case {
                     "the buffer length in the flow direction must be a whole number of dx (new particles are spawned one buffer length upstream)",
                 ));
             }
-            if length < self.cutoff() - 1e-12 {
-                return Err(self.invalid(
-                    format!("{key}.max"),
-                    format!(
-                        "the buffer must be at least one cut-off ({}) long in the flow direction",
-                        self.cutoff()
-                    ),
-                ));
-            }
+            self.check_buffer_length(&key, length)?;
         }
         for (k, outlet) in self.outlets.iter().enumerate() {
-            check_box(
-                format!("outlet[{k}]"),
-                &outlet.min,
-                &outlet.max,
-                outlet.direction,
-            )?;
+            let key = format!("outlet[{k}]");
+            check_box(key.clone(), &outlet.min, &outlet.max, outlet.direction)?;
+            let a = outlet.direction.axis;
+            self.check_buffer_length(&key, outlet.max[a] - outlet.min[a])?;
+            if let Some(p) = outlet.pressure {
+                if !p.is_finite() {
+                    return Err(self.invalid(format!("{key}.pressure"), "must be a finite number"));
+                }
+            }
         }
         Ok(())
     }

@@ -303,6 +303,10 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 parts.p[i] = p;
             }
         }
+        if self.boundaries.is_active() {
+            let world = self.par.as_ref().map(|ex| ex.world());
+            self.boundaries.impose(&self.phases, parts, world, dt > 0.0);
+        }
         crate::parallel::update_ghosts(&mut self.par, parts, false);
         self.timers.stop(TimerPhase::Density, t0);
 

@@ -396,9 +396,11 @@ pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, Valida
 }
 
 /// Channel with a permeable inlet and outlet: the L2 error of u(y) of the particles in the last
-/// H/2 before the outlet against the inlet parabola (bar 2 %), and the mass balance
+/// H/2 before the outlet against the inlet parabola (bar 2 %), the mass balance
 /// mass(t) = mass(0) + in − out checked after every step (bar 1e-12 relative; the particle
-/// counts must balance exactly, or the check reports 1).
+/// counts must balance exactly, or the check reports 1), and the change of the number of
+/// particles in the channel from start to end (bar 2 %: particles piling up in front of the
+/// outlet, or the channel draining, show here first).
 pub fn channel_inlet_outlet(case: &Case) -> Result<Measurement, ValidationError> {
     let t0 = Instant::now();
     let mut sim = start::<2>(case)?;
@@ -426,6 +428,7 @@ pub fn channel_inlet_outlet(case: &Case) -> Result<Measurement, ValidationError>
     let count0 = in_domain(&sim);
     let mut balance: Real = 0.0;
     let mut count_ok = true;
+    let mut count_end = count0;
     let mut flow = Vec::new();
     advance(&mut sim, case, case.time.end_time, |s| {
         let b = &s.boundaries;
@@ -433,6 +436,7 @@ pub fn channel_inlet_outlet(case: &Case) -> Result<Measurement, ValidationError>
         let expected = mass0 + b.inflow_mass - b.outflow_mass;
         balance = balance.max((m - expected).abs() / mass0);
         count_ok &= in_domain(s) + b.outflow_count == count0 + b.inflow_count;
+        count_end = in_domain(s);
         if s.step % 200 == 0 {
             flow.push((s.time, b.inflow_count as Real));
         }
@@ -479,6 +483,15 @@ pub fn channel_inlet_outlet(case: &Case) -> Result<Measurement, ValidationError>
                 bar: 1e-12,
                 measured: if count_ok { balance } else { 1.0 },
                 unit: Unit::Relative,
+            },
+            Check {
+                quantity: format!(
+                    "|N(t) / N(0) − 1| of the particles in the channel ({count0} → {count_end})"
+                ),
+                reference: "a steady flow holds its particle count".into(),
+                bar: 0.02,
+                measured: (count_end as Real / count0 as Real - 1.0).abs(),
+                unit: Unit::Percent,
             },
         ],
         resolution: format!(
