@@ -48,6 +48,28 @@ use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 
+/// Cumulative particle counts and masses through the permeable boundaries (of one rank, or
+/// summed over all ranks by [`PermeableBoundaries::totals`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FlowTotals {
+    pub inflow_count: u64,
+    pub outflow_count: u64,
+    pub inflow_mass: Real,
+    pub outflow_mass: Real,
+}
+
+impl FlowTotals {
+    /// The step attributes an output step carries.
+    pub fn attributes(&self) -> [(&'static str, sph_h5part::AttrValue); 4] {
+        [
+            ("inflow_particles", self.inflow_count.into()),
+            ("outflow_particles", self.outflow_count.into()),
+            ("inflow_mass", self.inflow_mass.into()),
+            ("outflow_mass", self.outflow_mass.into()),
+        ]
+    }
+}
+
 /// Id offset of a spawned particle from the particle whose crossing spawned it.
 pub const SPAWN_STRIDE: u64 = 1 << 32;
 
@@ -221,6 +243,30 @@ impl<const D: usize> PermeableBoundaries<D> {
             outlets,
             slab: case.cutoff(),
             ..Default::default()
+        }
+    }
+
+    /// The counts of this rank, summed over the ranks of `world` (a collective call there).
+    pub fn totals(&self, world: Option<&SimpleCommunicator>) -> FlowTotals {
+        let local = FlowTotals {
+            inflow_count: self.inflow_count,
+            outflow_count: self.outflow_count,
+            inflow_mass: self.inflow_mass,
+            outflow_mass: self.outflow_mass,
+        };
+        let Some(world) = world else {
+            return local;
+        };
+        let counts = [local.inflow_count, local.outflow_count];
+        let masses = [local.inflow_mass, local.outflow_mass];
+        let (mut c, mut m) = ([0u64; 2], [0.0; 2]);
+        world.all_reduce_into(&counts[..], &mut c[..], SystemOperation::sum());
+        world.all_reduce_into(&masses[..], &mut m[..], SystemOperation::sum());
+        FlowTotals {
+            inflow_count: c[0],
+            outflow_count: c[1],
+            inflow_mass: m[0],
+            outflow_mass: m[1],
         }
     }
 

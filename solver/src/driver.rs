@@ -10,7 +10,7 @@ use crate::io::IoError;
 use crate::kernel::{Kernel, Quintic, Wendland};
 use crate::math::{from_slice, Real};
 use crate::pairs::PairOrder;
-use crate::physics::timestep::TimeStepFactors;
+use crate::physics::timestep::{Limit, TimeStepFactors};
 use crate::physics::PhysicsParams;
 use crate::sim::{BlowUp, Integration, Simulation, StepInfo, Switches, Timers};
 use sph_h5part::Writer;
@@ -40,6 +40,8 @@ pub struct OutputReport {
     pub step: u64,
     pub time: Real,
     pub dt: Real,
+    /// The criterion that set `dt`.
+    pub limit: Limit,
     pub particles: usize,
     pub max_speed: Real,
     pub max_density_error: Real,
@@ -54,11 +56,12 @@ impl std::fmt::Display for OutputReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "output {:>4}  step {:>8}  t {:.6e}  dt {:.3e}  particles {}  max|v| {:.4e}  max density error {:.3}%  {:.3e} particle-steps/s  in {}  out {}",
+            "output {:>4}  step {:>8}  t {:.6e}  dt {:.3e} ({})  particles {}  max|v| {:.4e}  max density error {:.3}%  {:.3e} particle-steps/s  in {}  out {}",
             self.index,
             self.step,
             self.time,
             self.dt,
+            self.limit.name(),
             self.particles,
             self.max_speed,
             100.0 * self.max_density_error,
@@ -108,13 +111,7 @@ impl<const D: usize, K: Kernel<D>> Solver for Simulation<D, K> {
         Simulation::max_density_error(self)
     }
     fn write(&self, w: &mut Writer, index: u64) -> Result<(), IoError> {
-        let b = &self.boundaries;
-        let flow = [
-            ("inflow_particles", b.inflow_count.into()),
-            ("outflow_particles", b.outflow_count.into()),
-            ("inflow_mass", b.inflow_mass.into()),
-            ("outflow_mass", b.outflow_mass.into()),
-        ];
+        let flow = self.boundaries.totals(None).attributes();
         write_step(
             w,
             index,
@@ -390,6 +387,7 @@ pub fn run(
                 step: solver.solver_step(),
                 time: solver.time(),
                 dt: info.dt,
+                limit: info.limit,
                 particles: solver.particle_count(),
                 max_speed: solver.max_speed(),
                 max_density_error: solver.max_density_error(),

@@ -191,7 +191,8 @@ impl PieceWriter {
         })
     }
 
-    /// Write the owned particles of every rank as output step `index` (a collective call).
+    /// Write the owned particles of every rank as output step `index` (a collective call), with
+    /// the step attributes `extra` (the same on every rank: global figures).
     #[allow(clippy::too_many_arguments)]
     pub fn write<const D: usize>(
         &mut self,
@@ -201,9 +202,12 @@ impl PieceWriter {
         solver_step: u64,
         parts: &Particles<D>,
         phases: &PhaseTable,
+        extra: &[(&str, sph_h5part::AttrValue)],
     ) -> Result<(), IoError> {
         match (&mut self.role, &self.node) {
-            (Role::Writer(w), None) => write_step(w, index, time, solver_step, parts, phases, &[])?,
+            (Role::Writer(w), None) => {
+                write_step(w, index, time, solver_step, parts, phases, extra)?
+            }
             (role, Some(node)) => {
                 let n = parts.n_real;
                 let rec = record_len::<D>();
@@ -236,7 +240,7 @@ impl PieceWriter {
                             root.gather_varcount_into_root(&send[..], &mut part);
                         }
                         let gathered = unpack::<D>(&all);
-                        write_step(w, index, time, solver_step, &gathered, phases, &[])?;
+                        write_step(w, index, time, solver_step, &gathered, phases, extra)?;
                     }
                     Role::Sender => {
                         root.gather_into(&(send.len() as Count));

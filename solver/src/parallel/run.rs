@@ -201,7 +201,16 @@ fn run_typed<const D: usize, K: Kernel<D>>(
             })?;
             let phases = sim.phases.clone();
             let mut w = PieceWriter::open(world, out_dir, case, &phases, true, 0)?;
-            w.write(world, 0, sim.time, sim.step, &sim.parts, &phases)?;
+            let flow = sim.boundaries.totals(sim.par.as_ref().map(|ex| ex.world()));
+            w.write(
+                world,
+                0,
+                sim.time,
+                sim.step,
+                &sim.parts,
+                &phases,
+                &flow.attributes(),
+            )?;
             (sim, w, 0, out_dir.to_path_buf())
         }
         Start::Restart {
@@ -279,7 +288,16 @@ fn run_typed<const D: usize, K: Kernel<D>>(
         let finishing = stop_step.is_some_and(|s| sim.step >= s) || sim.time >= end_time;
         if sim.time >= next_output || finishing {
             index += 1;
-            writer.write(world, index, sim.time, sim.step, &sim.parts, &phases)?;
+            let flow = sim.boundaries.totals(sim.par.as_ref().map(|ex| ex.world()));
+            writer.write(
+                world,
+                index,
+                sim.time,
+                sim.step,
+                &sim.parts,
+                &phases,
+                &flow.attributes(),
+            )?;
             next_output = next_after(sim.time);
             let g = global(&sim);
             let elapsed = mark.0.elapsed().as_secs_f64().max(1e-9);
@@ -288,12 +306,13 @@ fn run_typed<const D: usize, K: Kernel<D>>(
                 step: sim.step,
                 time: sim.time,
                 dt: info.dt,
+                limit: info.limit,
                 particles: g.particles,
                 max_speed: g.max_speed,
                 max_density_error: g.max_density_error,
                 rate: (sim.step - mark.1) as Real * g.particles as Real / elapsed,
-                inflow: sim.boundaries.inflow_count,
-                outflow: sim.boundaries.outflow_count,
+                inflow: flow.inflow_count,
+                outflow: flow.outflow_count,
             };
             mark = (Instant::now(), sim.step);
             if root {
