@@ -104,22 +104,24 @@ fn prefilmer_full_case_is_the_paper_resolution() {
     assert_eq!(case.dx, 5e-6);
 }
 
+/// CI size R/dx = 12.5 (1350 fluid particles, ~8 s). The fitted angle falls monotonically from
+/// 88° to 60.5° at t = 1.35 and 56.9° at t = 1.5: within the bar at the end, but still creeping
+/// (the spreading does not stop exactly at 60°).
 #[test]
-#[ignore = "fails its bar at CI size: the fitted angle reaches 59–60° at t = 0.3–0.9 but wanders between 50° and 74° and ends at 51.7° (t = 1.5); see the multiphase report"]
 fn contact_angle_60_degrees() {
     let case = sample("contact-angle-2d", Some(0.02)).unwrap();
     assert_passed(&contact_angle(&case, 60.0).unwrap());
 }
 
+/// The half disc starts at 90°; the fitted angle stays within 89–94° over the run.
 #[test]
-#[ignore = "not measured before the deadline (the 60° and 120° cases fail their bars); see the multiphase report"]
 fn contact_angle_90_degrees() {
     let case = sample("contact-angle-2d", Some(0.02)).unwrap();
     assert_passed(&contact_angle(&case, 90.0).unwrap());
 }
 
 #[test]
-#[ignore = "fails its bar at CI size: the fitted angle reaches 116–125° at t = 0.15–0.9 and then drifts to 95.6° (t = 1.5); see the multiphase report"]
+#[ignore = "fails its bar at CI size: the fitted angle rises to 112.6° at t = 0.45, stays at 108–112° and ends at 105.1° at t = 1.5 (bar 115°); the receding contact line hardly retracts (liquid foot 0.46–0.5 wide against 0.34 for a 120° cap); see the multiphase report"]
 fn contact_angle_120_degrees() {
     let case = sample("contact-angle-2d", Some(0.02)).unwrap();
     assert_passed(&contact_angle(&case, 120.0).unwrap());
