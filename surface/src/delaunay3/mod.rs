@@ -77,6 +77,30 @@ struct Scratch {
 
 const EMPTY_KEY: u64 = u64::MAX;
 
+/// `OTHER_TWO[i][j]`: the two corner slots other than `i` and `j` (`i ≠ j`), i.e. the edge of
+/// face `j` of a new tetrahedron that does not contain its new point at slot `i`.
+const OTHER_TWO: [[[usize; 2]; 4]; 4] = {
+    let mut t = [[[0; 2]; 4]; 4];
+    let mut i = 0;
+    while i < 4 {
+        let mut j = 0;
+        while j < 4 {
+            let mut n = 0;
+            let mut k = 0;
+            while k < 4 {
+                if k != i && k != j && n < 2 {
+                    t[i][j][n] = k;
+                    n += 1;
+                }
+                k += 1;
+            }
+            j += 1;
+        }
+        i += 1;
+    }
+    t
+};
+
 impl Delaunay3 {
     /// Triangulate `points`. Errors on non-finite coordinates or fewer than 4 distinct points.
     pub fn new(points: &[Point3]) -> Result<Delaunay3> {
@@ -328,16 +352,8 @@ impl Delaunay3 {
                 if j == i {
                     continue;
                 }
-                let (mut a, mut bb) = (NONE, NONE);
-                for k in 0..4 {
-                    if k != i && k != j {
-                        if a == NONE {
-                            a = v[k];
-                        } else {
-                            bb = v[k];
-                        }
-                    }
-                }
+                let [ka, kb] = OTHER_TWO[i][j];
+                let (a, bb) = (v[ka], v[kb]);
                 let key = ((a.min(bb) as u64) << 32) | a.max(bb) as u64;
                 let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 40) as usize & mask;
                 loop {

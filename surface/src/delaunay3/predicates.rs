@@ -76,9 +76,9 @@ pub fn insphere_fast(a: Point3, b: Point3, c3: Point3, d: Point3, e: Point3) -> 
     let clift = cex * cex + cey * cey + cez * cez;
     let dlift = dex * dex + dey * dey + dez * dez;
     let det = (dlift * abc - clift * dab) + (blift * cda - alift * bcd);
-    let mx = aex.abs().max(bex.abs()).max(cex.abs().max(dex.abs()));
-    let my = aey.abs().max(bey.abs()).max(cey.abs().max(dey.abs()));
-    let mz = aez.abs().max(bez.abs()).max(cez.abs().max(dez.abs()));
+    let mx = max4(aex.abs(), bex.abs(), cex.abs(), dex.abs());
+    let my = max4(aey.abs(), bey.abs(), cey.abs(), dey.abs());
+    let mz = max4(aez.abs(), bez.abs(), cez.abs(), dez.abs());
     let bound =
         ISPERRBOUND_A * (24.0 * (1.0 + 1e-9)) * (mx * my * mz) * (mx * mx + my * my + mz * mz);
     // A bound below the normal range may have lost its relative accuracy: no shortcut then.
@@ -86,6 +86,15 @@ pub fn insphere_fast(a: Point3, b: Point3, c3: Point3, d: Point3, e: Point3) -> 
         return det;
     }
     insphere(a, b, c3, d, e)
+}
+
+/// Largest of four magnitudes with a plain comparison (one `maxsd` each): `f64::max`'s NaN
+/// handling costs several instructions per call, and a NaN here (from infinite differences)
+/// would make `det` NaN too, which fails the `>` test and falls through to the exact path.
+#[inline(always)]
+fn max4(a: f64, b: f64, c: f64, d: f64) -> f64 {
+    let m = |x: f64, y: f64| if x > y { x } else { y };
+    m(m(a, b), m(c, d))
 }
 
 /// Perturbed in-sphere test: `true` when point `q` (perturbation rank `iq`) is inside the
