@@ -26,7 +26,7 @@ pub mod predicates;
 
 use crate::real::Point3;
 use crate::{Error, Result};
-use predicates::{in_sphere_sos, orient};
+use predicates::{in_sphere_sos, orient, orient_fast};
 
 /// Marker of an absent neighbour (the outside of the super-tetrahedron) or a dead slot.
 pub const NONE: u32 = u32::MAX;
@@ -262,7 +262,7 @@ impl Delaunay3 {
                 }
                 let mut r = c;
                 r[i] = p;
-                if orient(r[0], r[1], r[2], r[3]) < 0.0 {
+                if orient_fast(r[0], r[1], r[2], r[3]) < 0.0 {
                     from = t;
                     t = nb >> 2;
                     continue 'walk;

@@ -7,8 +7,10 @@ use crate::real::Point3;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 
-/// Bits per axis of the Hilbert key (3 × 21 = 63 bits).
-const BITS: u32 = 21;
+/// Bits per axis of the Hilbert key (3 × 16 = 48 bits). The key costs time linear in the bits
+/// (it was 3 % of a triangulation at 21); 2^16 cells per axis resolve 10⁷-particle clouds to a
+/// few hundredths of their spacing, far finer than the ordering needs.
+const BITS: u32 = 16;
 /// Rounds smaller than this are merged into the first one.
 const MIN_ROUND: usize = 1024;
 

@@ -31,6 +31,35 @@ pub fn orient(a: Point3, b: Point3, c3: Point3, d: Point3) -> f64 {
     -robust::orient3d(c(a), c(b), c(c3), c(d))
 }
 
+/// Shewchuk's first-stage error coefficient of `orient3d` (`robust`'s `O3DERRBOUND_A`).
+const O3DERRBOUND_A: f64 = (7.0 + 56.0 * EPS) * EPS;
+
+/// [`orient`] with Shewchuk's first stage inlined: the same determinant and permanent in the
+/// same order, so a certain answer is `robust`'s bit for bit; uncertain ones call it. The
+/// point-location walk evaluates about fifteen orientations per inserted point, and the call
+/// into `robust` (its arguments copied into its own structs) cost a third of each.
+#[inline(always)]
+pub fn orient_fast(a: Point3, b: Point3, c3: Point3, d: Point3) -> f64 {
+    let [adx, ady, adz] = [a[0] - d[0], a[1] - d[1], a[2] - d[2]];
+    let [bdx, bdy, bdz] = [b[0] - d[0], b[1] - d[1], b[2] - d[2]];
+    let [cdx, cdy, cdz] = [c3[0] - d[0], c3[1] - d[1], c3[2] - d[2]];
+    let bdxcdy = bdx * cdy;
+    let cdxbdy = cdx * bdy;
+    let cdxady = cdx * ady;
+    let adxcdy = adx * cdy;
+    let adxbdy = adx * bdy;
+    let bdxady = bdx * ady;
+    let det = adz * (bdxcdy - cdxbdy) + bdz * (cdxady - adxcdy) + cdz * (adxbdy - bdxady);
+    let permanent = (bdxcdy.abs() + cdxbdy.abs()) * adz.abs()
+        + (cdxady.abs() + adxcdy.abs()) * bdz.abs()
+        + (adxbdy.abs() + bdxady.abs()) * cdz.abs();
+    let errbound = O3DERRBOUND_A * permanent;
+    if det > errbound || -det > errbound {
+        return -det;
+    }
+    orient(a, b, c3, d)
+}
+
 /// > 0 when `e` is strictly inside the sphere through the positively oriented `a b c d`.
 #[inline(always)]
 pub fn insphere(a: Point3, b: Point3, c3: Point3, d: Point3, e: Point3) -> f64 {
@@ -137,6 +166,32 @@ fn in_sphere_tie(p: [Point3; 4], t: [u32; 4], q: Point3, iq: u32) -> bool {
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    /// The inlined first stage gives robust's orientation on random, lattice (exactly flat)
+    /// and nearly flat configurations.
+    #[test]
+    fn inlined_orient_agrees_with_robust() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut flat = 0;
+        for k in 0..200_000 {
+            let mut p = [[0.0; 3]; 4];
+            for q in &mut p {
+                for c in q.iter_mut() {
+                    *c = match k % 3 {
+                        0 => rng.gen_range(-1.0..1.0),
+                        1 => rng.gen_range(-2i32..3) as f64,
+                        _ => rng.gen_range(-2i32..3) as f64 + rng.gen_range(-1e-13..1e-13),
+                    } * 1e3;
+                }
+            }
+            let fast = orient_fast(p[0], p[1], p[2], p[3]);
+            let exact = orient(p[0], p[1], p[2], p[3]);
+            assert_eq!(fast.signum(), exact.signum(), "{p:?}");
+            assert_eq!(fast == 0.0, exact == 0.0, "{p:?}");
+            flat += usize::from(exact.abs() < 1e-3);
+        }
+        assert!(flat > 1000, "too few near-flat cases: {flat}");
+    }
 
     /// The filtered test gives robust's sign on random, lattice (exactly co-spherical) and
     /// nearly co-spherical configurations.
