@@ -5,16 +5,21 @@
 //!
 //! A [`Simulation`] runs serially unless an [`Exchange`] is attached
 //! ([`Simulation::attach_exchange`]); the attached exchange makes its grid the search grid of
-//! the rank's sub-domain and hooks four calls into the step:
+//! the rank's sub-domain and hooks these calls into the step:
 //! 1. before the compaction: `migrate` — particles that left the sub-domain go to their
 //!    owner (and, when the imbalance exceeds `parallel.rebalance_threshold`, the cuts move);
 //!    the compaction drops the departed in the gather that sorts the rest into cell order;
 //! 2. after the compaction: `add_halo` — ghost copies from the neighbours (shifted across
-//!    split periodic axes) appended to the ghost region before the local periodic images, so the
-//!    pair loop is unchanged;
+//!    split periodic axes) appended to the ghost region after the local periodic images of the
+//!    owned particles; while they fly the rank builds the pairs and density among what it has
+//!    (the interior), then the pairs touching the remote ghosts (the boundary layer,
+//!    [`crate::pairs::build_boundary_pairs`]) and their density terms are added;
 //! 3. at each ghost refresh: `update_ghosts` — σ, ρ, p, v of remote ghosts by message, then
 //!    the local images;
-//! 4. in the Δt: `global_max` of the fastest speed, so every rank takes the same Δt.
+//! 4. in the Δt: `global_max` of the fastest speed, so every rank takes the same Δt;
+//! 5. with surface tension, between the normal and the curvature pass: `refresh_normals` —
+//!    the unit interface normals of the remote ghosts (the curvature of a particle near a cut
+//!    is the divergence of its neighbours' normals).
 //!
 //! Periodic axes that are not split keep the serial local images (`halo.rs`). A rank that fails
 //! stops the job with `MPI_Abort` after printing its message (`sph-solve`'s `main`), so a
@@ -62,6 +67,7 @@ pub struct Exchange<const D: usize> {
     threshold: Real,
     interval: u64,
     last_rebalance: u64,
+    overlap: bool,
     buffers: Buffers,
     hist: [Vec<u64>; D],
     /// Seconds spent in MPI calls of the step (messages and the waiting they include).
@@ -132,6 +138,7 @@ impl<const D: usize> Exchange<D> {
             threshold: spec.rebalance_threshold,
             interval: spec.rebalance_interval,
             last_rebalance: step,
+            overlap: spec.overlap,
             buffers: Buffers::default(),
             hist: std::array::from_fn(|_| Vec::new()),
             comm_seconds: Cell::new(0.0),
@@ -258,17 +265,19 @@ pub(crate) fn dropped<const D: usize>(par: &Option<Exchange<D>>) -> &[bool] {
     par.as_ref().map_or(&[], |ex| &ex.buffers.dropped)
 }
 
-/// Hook 2: remote ghosts after the compaction (before the local periodic images).
-pub(crate) fn add_halo<const D: usize>(
+/// Hook 2: remote ghosts after the compaction, appended after the particles the rank has;
+/// `interior` runs while the messages fly ([`exchange::halo`]). Serially it just runs.
+pub(crate) fn add_halo<const D: usize, R>(
     par: &mut Option<Exchange<D>>,
     parts: &mut Particles<D>,
     grid: &Grid<D>,
     cells: &mut CellList,
-) {
+    interior: impl FnOnce(&mut Particles<D>, &mut CellList) -> R,
+) -> R {
     let Some(ex) = par else {
-        return;
+        return interior(parts, cells);
     };
-    let s = exchange::halo(
+    let (r, s) = exchange::halo(
         &ex.world,
         &ex.decomp,
         ex.rank,
@@ -279,8 +288,16 @@ pub(crate) fn add_halo<const D: usize>(
         grid,
         cells,
         &mut ex.buffers,
+        ex.overlap,
+        interior,
     );
     ex.add_time(s);
+    r
+}
+
+/// The index of the first remote ghost of this step (the particle count in a serial run).
+pub(crate) fn halo_start<const D: usize>(par: &Option<Exchange<D>>, parts: &Particles<D>) -> usize {
+    par.as_ref().map_or(parts.len(), |ex| ex.buffers.halo_base)
 }
 
 /// Hook 3: refresh of the ghosts' σ, ρ, p, v (remote by message, then local images);
@@ -309,3 +326,18 @@ pub(crate) fn global_max<const D: usize>(par: &Option<Exchange<D>>, v: Real) -> 
     ex.add_time(t0.elapsed().as_secs_f64());
     out
 }
+
+/// Hook 5 (surface tension): the interface normals of the remote ghosts from their owners,
+/// between the normal and the curvature pass.
+pub(crate) fn refresh_normals<const D: usize>(
+    par: &mut Option<Exchange<D>>,
+    normals: &mut [crate::math::Vector<D>],
+) {
+    if let Some(ex) = par {
+        let s = exchange::refresh_vectors(&ex.world, normals, &mut ex.buffers);
+        ex.add_time(s);
+    }
+}
+
+#[cfg(test)]
+mod tests;
