@@ -104,24 +104,23 @@ fn prefilmer_full_case_is_the_paper_resolution() {
     assert_eq!(case.dx, 5e-6);
 }
 
-/// CI size R/dx = 12.5 (1350 fluid particles, ~8 s). The fitted angle falls monotonically from
-/// 88° to 60.5° at t = 1.35 and 56.9° at t = 1.5: within the bar at the end, but still creeping
-/// (the spreading does not stop exactly at 60°).
+/// CI size R/dx = 12.5 (1350 fluid particles, ~8 s). The fitted angle falls from 88° and
+/// settles at 63.7° (t = 1.35–1.5).
 #[test]
 fn contact_angle_60_degrees() {
     let case = sample("contact-angle-2d", Some(0.02)).unwrap();
     assert_passed(&contact_angle(&case, 60.0).unwrap());
 }
 
-/// The half disc starts at 90°; the fitted angle stays within 89–94° over the run.
+/// The half disc starts at 90°; the fitted angle stays within 90–93° over the run.
 #[test]
 fn contact_angle_90_degrees() {
     let case = sample("contact-angle-2d", Some(0.02)).unwrap();
     assert_passed(&contact_angle(&case, 90.0).unwrap());
 }
 
+/// The fitted angle rises from 88° to 115° at t = 0.75 and ends at 117.3° (t = 1.5).
 #[test]
-#[ignore = "fails its bar at CI size: the fitted angle rises to 112.6° at t = 0.45, stays at 108–112° and ends at 105.1° at t = 1.5 (bar 115°); the receding contact line hardly retracts (liquid foot 0.46–0.5 wide against 0.34 for a 120° cap); see the multiphase report"]
 fn contact_angle_120_degrees() {
     let case = sample("contact-angle-2d", Some(0.02)).unwrap();
     assert_passed(&contact_angle(&case, 120.0).unwrap());

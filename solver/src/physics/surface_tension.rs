@@ -15,22 +15,35 @@
 //!    - the *geometric gradient* n_i = Σ_j V_j c_j ∇_i W_ij, whose direction is the interface
 //!      normal pointing out of i's phase;
 //!    - the *wall gradient* w_i = Σ_{j wall} V_j ∇_i W_ij (points into the wall).
-//! 2. **Resolved normals.** A particle's unit normal n̂_i = n_i / |n_i| is used only where
+//! 2. **Filtered normals.** The direction of n_i is replaced by that of its Shepard-type
+//!    average over the particles with a resolved gradient (the test of step 3),
+//!    Σ_j s_ij n̂_j W_ij V_j (self included, s_ij = −1 across the interface, where n_j points the
+//!    other way); |n_i| is kept. One filter pass in the spirit of Olejnik & Pozorski (2019),
+//!    who smooth the normal field rather than the colour: the lattice staircase and particle
+//!    disorder put noise into the normal directions that the divergence of step 4 amplifies
+//!    (curvatures of 20–50 against 2.5 on a 60° cap of R/dx ≈ 20). Measured at CI size: the
+//!    contact-angle drops settle at 63.7°, 92.0° and 117.3° (60°, 90°, 120° imposed) instead
+//!    of creeping to 56.9° and 105.1°. The filter is on only in cases with a contact angle:
+//!    it also changes the curvature of a free oscillating interface, which at R/dx = 12.5 puts
+//!    the mode-2 period of the oscillating droplet 9.6 % short of Lamb's instead of 0.6 % (while it
+//!    lowers the static droplet's spurious currents, Ca 2.96e-3 → 2.37e-3 in 2D and
+//!    1.1e-2 → 2.5e-3 in 3D).
+//! 3. **Resolved normals.** A particle's unit normal n̂_i = n_i / |n_i| is used only where
 //!    |n_i| h > ε (ε = [`NORMAL_THRESHOLD`]); elsewhere the particle gets no surface force and
 //!    does not enter the curvature sums, so bulk particles (n_i = 0 exactly) and particles at the
 //!    rim of the interface band with noisy directions get no spurious force.
-//! 3. **Wetting.** A resolved particle with wall neighbours (|w_i| h > ε) whose phase has a
+//! 4. **Wetting.** A resolved particle with wall neighbours (|w_i| h > ε) whose phase has a
 //!    static contact angle θ gets its normal replaced by n̂ = n̂_w cos θ + t̂ sin θ, with the wall
 //!    normal n̂_w = −w_i/|w_i| (out of the wall) and t̂ the unit projection of the uncorrected n̂
 //!    on the wall plane (the direction along the wall away from the phase). The curvature of the
 //!    corrected normals then bends the interface until it meets the wall at θ; surface tension
 //!    does the rest, as in Wieth et al.
-//! 4. **Curvature** by the reproducing divergence over resolved neighbours:
+//! 5. **Curvature** by the reproducing divergence over resolved neighbours:
 //!    κ_i = ∇·n̂_i = D Σ_j (n̂_i − s_ij n̂_j)·∇_i W_ij V_j / Σ_j r_ij·∇_i W_ij V_j, with
 //!    s_ij = +1 for the same phase and −1 across the interface (the other phase's normals point
 //!    the other way). The denominator makes the divergence exact for linear normal fields even
 //!    with the truncated support at the interface.
-//! 5. **Force** F_i = −κ_i g_i V_i (per particle; acceleration F_i / m_i), pointing towards the
+//! 6. **Force** F_i = −κ_i g_i V_i (per particle; acceleration F_i / m_i), pointing towards the
 //!    centre of curvature on both sides.
 //!
 //! Δt: the surface-tension limit of [`crate::physics::timestep`] is C_st √(ρ h³/(2πσ)) with ρ the
@@ -55,11 +68,15 @@ pub struct SurfaceTension<const D: usize> {
     /// (cos θ, sin θ) of each phase slot with a contact angle.
     contact: Vec<Option<(Real, Real)>>,
     is_fluid: Vec<bool>,
+    /// Step 2 of the module doc is on (exactly when some phase has a contact angle).
+    filter_normals: bool,
     dt_sigma: Real,
     force_grad: Vec<Vector<D>>,
     normal: Vec<Vector<D>>,
     wall_grad: Vec<Vector<D>>,
     resolved: Vec<bool>,
+    /// Scratch of the normal filter.
+    filtered: Vec<Vector<D>>,
     numerator: Vec<Real>,
     denominator: Vec<Real>,
     curvature: Vec<Real>,
@@ -88,12 +105,14 @@ impl<const D: usize> SurfaceTension<D> {
                 }
             }
         }
+        let contact: Vec<Option<(Real, Real)>> = (0..n)
+            .map(|k| angles.get(k).copied().flatten().map(|t| (t.cos(), t.sin())))
+            .collect();
         SurfaceTension {
             n_phases: n,
             coefficient,
-            contact: (0..n)
-                .map(|k| angles.get(k).copied().flatten().map(|t| (t.cos(), t.sin())))
-                .collect(),
+            filter_normals: contact.iter().any(Option::is_some),
+            contact,
             is_fluid: phases.phases.iter().map(|p| p.is_fluid()).collect(),
             dt_sigma,
             ..Default::default()
@@ -140,6 +159,9 @@ impl<const D: usize> SurfaceTension<D> {
         let n = pos.len();
         self.gradients(kernel, pairs, pos, phase, sigma, rho, n);
         let h = kernel.h();
+        if self.filter_normals {
+            self.smooth_normals(kernel, pairs, pos, phase, sigma, n_real, ghost_source);
+        }
         for i in 0..n_real {
             let ph = phase[i] as usize;
             let m = norm(&self.normal[i]);
@@ -245,7 +267,68 @@ impl<const D: usize> SurfaceTension<D> {
         }
     }
 
-    /// Step 4 of the module doc: numerator and denominator of the reproducing divergence.
+    /// Step 2 of the module doc: the filtered directions of the geometric colour gradients
+    /// (owned particles; ghosts get their sources' raw gradients first).
+    fn smooth_normals<K: Kernel<D>>(
+        &mut self,
+        kernel: &K,
+        pairs: &PairList,
+        pos: &[Vector<D>],
+        phase: &[u8],
+        sigma: &[Real],
+        n_real: usize,
+        ghost_source: &[u32],
+    ) {
+        let h = kernel.h();
+        for (k, &src) in ghost_source.iter().enumerate() {
+            self.normal[n_real + k] = self.normal[src as usize];
+        }
+        let n = pos.len();
+        let w0 = kernel.w(0.0);
+        let (ok, acc) = (&mut self.resolved, &mut self.filtered);
+        ok.clear();
+        ok.extend((0..n).map(|i| {
+            self.is_fluid[phase[i] as usize] && norm(&self.normal[i]) * h > NORMAL_THRESHOLD
+        }));
+        acc.clear();
+        acc.extend((0..n).map(|i| {
+            if ok[i] {
+                let m = norm(&self.normal[i]);
+                std::array::from_fn(|d| self.normal[i][d] / m * w0 / sigma[i])
+            } else {
+                [0.0; D]
+            }
+        }));
+        for &[i, j] in &pairs.fluid {
+            let (i, j) = (i as usize, j as usize);
+            if !(ok[i] && ok[j]) {
+                continue;
+            }
+            let s = if phase[i] == phase[j] { 1.0 } else { -1.0 };
+            let r: Vector<D> = std::array::from_fn(|d| pos[i][d] - pos[j][d]);
+            let w = kernel.w(norm(&r));
+            let (mi, mj) = (norm(&self.normal[i]), norm(&self.normal[j]));
+            for d in 0..D {
+                acc[i][d] += s * w / sigma[j] * self.normal[j][d] / mj;
+            }
+            if pairs.symmetric {
+                for d in 0..D {
+                    acc[j][d] += s * w / sigma[i] * self.normal[i][d] / mi;
+                }
+            }
+        }
+        for i in 0..n_real {
+            if ok[i] {
+                let m = norm(&self.normal[i]);
+                let a = norm(&acc[i]);
+                if a > 0.0 {
+                    self.normal[i] = std::array::from_fn(|d| acc[i][d] / a * m);
+                }
+            }
+        }
+    }
+
+    /// Step 5 of the module doc: numerator and denominator of the reproducing divergence.
     fn divergence<K: Kernel<D>>(
         &mut self,
         kernel: &K,
