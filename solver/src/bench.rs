@@ -5,6 +5,15 @@
 //! The initial particle order is shuffled (seeded) for every configuration, standing in for the
 //! memory order of a long run; the sorted configurations restore cell order at the first
 //! compaction, the unsorted one keeps the scattered order, which is the ablation.
+//!
+//! The `two-phase` line (issue 4 item 8) times the default configuration on the same box holding
+//! a liquid slab (the middle third along the last axis) in gas, with the seed paper's Table I
+//! fluids (air 1 kg/m³ and 1.8e-5 Pa s, liquid 770 kg/m³ and 1.56e-3 Pa s, σ = 0.0275 N/m), so
+//! it adds the multiphase density and pressure, the colour gradients, curvature and CSF passes of
+//! [`crate::physics::surface_tension`]. Two flat interfaces in an n-particle-wide box put about
+//! 4 × 2.6 / n of the particles in the resolved interface band (16 % at n = 64), many more than
+//! an atomizer run has, so the figure is an upper bound of the surface-tension cost. The
+//! `two-phase/default` ratio is printed from the same run.
 
 use crate::case::{Case, CaseError};
 use crate::driver::simulation_from_case;
@@ -101,6 +110,62 @@ velocity = {{ type = "random", amplitude = 0.1, seed = 42 }}
     )
 }
 
+/// The case text of the two-phase box: the periodic box of [`periodic_box_case`] (default
+/// configuration) with a liquid slab over the middle third of the last axis, gas elsewhere, and
+/// surface tension between them (see the module doc).
+pub fn two_phase_box_case(dimension: usize, n: usize) -> String {
+    let dx = 1.0 / n as f64;
+    let v = |x: f64| vec![format!("{x:?}"); dimension].join(", ");
+    let slab = |x: f64| {
+        let mut c = vec!["-1.0".to_string(); dimension];
+        c[dimension - 1] = format!("{x:?}");
+        c.join(", ")
+    };
+    let slab_max = |x: f64| {
+        let mut c = vec!["2.0".to_string(); dimension];
+        c[dimension - 1] = format!("{x:?}");
+        c.join(", ")
+    };
+    format!(
+        r#"name = "bench-two-phase-{dimension}d"
+dimension = {dimension}
+dx = {dx:?}
+kernel = "wendland"
+domain = {{ min = [{zero}], max = [{one}], periodic = [{periodic}] }}
+physics = {{ background_pressure = 1000.0 }}
+time = {{ end_time = 1.0, output_interval = 1.0 }}
+[[phase]]
+name = "air"
+kind = "gas"
+rest_density = 1.0
+viscosity = 1.8e-5
+gamma = 1.4
+[[phase]]
+name = "liquid"
+kind = "liquid"
+rest_density = 770.0
+viscosity = 1.56e-3
+gamma = 7.0
+[[surface_tension]]
+phases = ["liquid", "air"]
+coefficient = 0.0275
+[[fluid]]
+phase = "liquid"
+shape = {{ type = "box", min = [{lo}], max = [{hi}] }}
+velocity = {{ type = "random", amplitude = 0.1, seed = 42 }}
+[[fluid]]
+phase = "air"
+shape = {{ type = "box", min = [{zero}], max = [{one}] }}
+velocity = {{ type = "random", amplitude = 0.1, seed = 43 }}
+"#,
+        zero = v(0.0),
+        one = v(1.0),
+        periodic = vec!["true"; dimension].join(", "),
+        lo = slab(1.0 / 3.0),
+        hi = slab_max(2.0 / 3.0),
+    )
+}
+
 fn shuffle<const D: usize, K: Kernel<D>>(sim: &mut Simulation<D, K>) {
     let p = &mut sim.parts;
     let mut perm: Vec<usize> = (0..p.n_real).collect();
@@ -168,27 +233,75 @@ pub fn bench_config(
     }
 }
 
-/// All configurations in 3D and 2D, printed in the `bench …` line format plus the breakdown.
+/// Time the two-phase box (surface tension on) of `n`^D particles.
+pub fn bench_two_phase(dimension: usize, n: usize, steps: u64) -> Result<BenchResult, CaseError> {
+    let text = two_phase_box_case(dimension, n);
+    let case = Case::parse(&text, Path::new("(two-phase benchmark case)"))?;
+    match dimension {
+        2 => time_sim::<2, Wendland>(&case, steps),
+        _ => time_sim::<3, Wendland>(&case, steps),
+    }
+}
+
+fn print_result(name: &str, dim: usize, r: &BenchResult) {
+    println!(
+        "bench {name} dim={dim} particles={} steps={} us_per_particle_step={:.4}",
+        r.particles, r.steps, r.us_per_particle_step
+    );
+    let parts: Vec<String> = r
+        .breakdown
+        .iter()
+        .map(|(name, us)| format!("{name}={us:.4}"))
+        .collect();
+    println!(
+        "  breakdown us_per_particle_step: {} (pairs per particle {:.1})",
+        parts.join(" "),
+        r.pairs_per_particle
+    );
+}
+
+/// All configurations in 3D and 2D, then the two-phase box of each dimension, printed in the
+/// `bench …` line format plus the breakdown and the two-phase/default ratio.
 pub fn run_benchmarks(quick: bool) -> Result<(), CaseError> {
     let (n3, n2, steps) = if quick { (24, 128, 10) } else { (64, 512, 50) };
     for (dim, n) in [(3, n3), (2, n2)] {
+        let mut default_us = f64::NAN;
         for config in &CONFIGS {
             let r = bench_config(dim, n, steps, config)?;
-            println!(
-                "bench {} dim={dim} particles={} steps={} us_per_particle_step={:.4}",
-                config.name, r.particles, r.steps, r.us_per_particle_step
-            );
-            let parts: Vec<String> = r
-                .breakdown
-                .iter()
-                .map(|(name, us)| format!("{name}={us:.4}"))
-                .collect();
-            println!(
-                "  breakdown us_per_particle_step: {} (pairs per particle {:.1})",
-                parts.join(" "),
-                r.pairs_per_particle
-            );
+            print_result(config.name, dim, &r);
+            if config.name == "default" {
+                default_us = r.us_per_particle_step;
+            }
         }
+        let r = bench_two_phase(dim, n, steps)?;
+        print_result("two-phase", dim, &r);
+        println!(
+            "  two-phase/default = {:.2}",
+            r.us_per_particle_step / default_us
+        );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The two-phase box holds a liquid third (by particle count) with surface tension on, and
+    /// the timed steps run.
+    #[test]
+    fn two_phase_box_has_a_liquid_slab_with_surface_tension() {
+        let n = 12;
+        let case = Case::parse(&two_phase_box_case(3, n), Path::new("(test)")).unwrap();
+        let sim = simulation_from_case::<3, Wendland>(&case, None).unwrap();
+        assert!(sim.surface.is_active());
+        let liquid = (0..sim.parts.n_real)
+            .filter(|&i| sim.parts.phase[i] == 1)
+            .count();
+        assert_eq!(sim.parts.n_real, n * n * n);
+        assert_eq!(liquid, n * n * n / 3);
+        let r = bench_two_phase(3, n, 2).unwrap();
+        assert_eq!((r.particles, r.steps), (n * n * n, 2));
+        assert!(r.us_per_particle_step > 0.0);
+    }
 }
