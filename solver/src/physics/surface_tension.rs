@@ -143,8 +143,9 @@ impl<const D: usize> SurfaceTension<D> {
     /// Add the surface-tension force of every owned fluid particle to `force` (a force, not yet
     /// divided by the mass). `sigma` is the number density, `rho` the density; ghosts
     /// (`n_real..`) image `ghost_source`. `exchange_normals` gets the unit normals (zero where
-    /// not resolved) once the owned ones are final and must fill those of the ghosts that are
-    /// their own source (the MPI halo copies) from their owners; a serial run has none.
+    /// not resolved) once the owned ones are final, and the raw colour gradients before the
+    /// filter of step 2 when it is on, and must fill those of the ghosts that are their own
+    /// source (the MPI halo copies) from their owners; a serial run has none.
     #[allow(clippy::too_many_arguments)]
     pub fn add_forces<K: Kernel<D>, F: FnMut(&mut [Vector<D>])>(
         &mut self,
@@ -164,6 +165,8 @@ impl<const D: usize> SurfaceTension<D> {
         self.gradients(kernel, pairs, pos, phase, sigma, rho, n);
         let h = kernel.h();
         if self.filter_normals {
+            // The filter reads the raw gradients of halo copies, whose own sums are partial.
+            exchange_normals(&mut self.normal);
             self.smooth_normals(kernel, pairs, pos, phase, sigma, n_real, ghost_source);
         }
         for i in 0..n_real {
