@@ -1,6 +1,7 @@
 //! Validation cases of the multiphase physics (issue 4 §6): static droplet (Laplace jump,
 //! spurious currents), square droplet relaxing to a circle, oscillating droplet (Lamb's mode-2
-//! period), and the permeable channel (mass balance, outlet profile).
+//! period), drop on a wall relaxing to its static contact angle, and the permeable channel
+//! (mass balance, outlet profile).
 
 use super::cases::ValidationError;
 use super::{Check, Measurement, Plot, Series, Unit};
@@ -521,9 +522,14 @@ pub fn channel_inlet_outlet(case: &Case) -> Result<Measurement, ValidationError>
     })
 }
 
-/// Contact angle of a drop on the wall y = `wall_y` (2D): a circle fitted (least squares, Kåsa)
-/// to the colour-½ interface points more than 3h above the wall, from rays out of the drop's
-/// foot point; θ = acos((y_w − y_c)/R) is the angle through the liquid where it meets the wall.
+/// Contact angle of a drop on the wall y = `wall_y` (2D), measured, not read from the model:
+/// 63 rays (angles kπ/64) out of the foot point (x of the liquid's centre of mass, h/2 above
+/// the wall) sample the Shepard-normalized liquid colour of the fluid particles every h/10;
+/// the first colour-½ crossing of each ray (linear interpolation) is an interface point. The
+/// points more than 3h above the wall (outside the band where the wetting correction acts and
+/// the wall truncates the kernel support) get a least-squares circle (Kåsa:
+/// x² + y² + D x + E y + F = 0), and θ = acos((y_w − y_c)/R) is the angle, through the
+/// liquid, at which that circle meets the wall line: the macroscopic angle of the cap.
 pub fn contact_angle_of(sim: &Sim<2>, wall_y: Real) -> Real {
     let c = liquid_centre(sim);
     let h = Kernel::<2>::h(&sim.kernel);
