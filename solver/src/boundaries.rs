@@ -283,7 +283,8 @@ impl<const D: usize> PermeableBoundaries<D> {
         self.inlet_of(x).is_some()
     }
 
-    fn in_buffer(&self, x: &Vector<D>) -> bool {
+    /// Is `x` inside an inlet or outlet buffer?
+    pub fn in_buffer(&self, x: &Vector<D>) -> bool {
         self.in_inlet(x) || self.outlets.iter().any(|o| o.buffer.contains(x))
     }
 

@@ -165,15 +165,16 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         v2.sqrt()
     }
 
-    /// Largest relative density deviation |ρ/ρ₀ − 1| of the fluid particles. With a pressure
-    /// floor (free-surface cases) only compression counts: the summed density of a surface
-    /// particle is low because its kernel support is truncated, not because it expanded.
+    /// Largest relative density deviation |ρ/ρ₀ − 1| of the fluid particles outside the inlet
+    /// and outlet buffers (whose far ends have a truncated support). With a pressure floor
+    /// (free-surface cases) only compression counts: the summed density of a surface particle
+    /// is low because its kernel support is truncated, not because it expanded.
     pub fn max_density_error(&self) -> Real {
         let compression_only = self.physics.min_pressure.is_some();
         let mut e: Real = 0.0;
         for i in 0..self.parts.n_real {
             let ph = self.phases.get(self.parts.phase[i]);
-            if ph.is_fluid() {
+            if ph.is_fluid() && !self.boundaries.in_buffer(&self.parts.pos[i]) {
                 let dev = self.parts.rho[i] / ph.rest_density - 1.0;
                 e = e.max(if compression_only { dev } else { dev.abs() });
             }
