@@ -498,6 +498,61 @@ fn retain<const D: usize>(parts: &mut Particles<D>, keep: &[bool]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::particles::{Phase, PhaseKind};
+
+    /// The channel sample's inlet (x ∈ [−0.03, 0], speed 1 m/s on the centre line) and outlet
+    /// (x ∈ [0.3, 0.33]) against hand-placed particles on the centre line y = 0.05: one
+    /// buffer column crosses the inlet face, a fluid particle flows back into the buffer and
+    /// one leaves behind the outlet; the spawn sits one buffer length upstream with id + 2³²
+    /// and the counted masses balance the domain mass exactly.
+    #[test]
+    fn crossing_spawns_upstream_and_leaving_deletes() {
+        let case = crate::validation::sample("channel-inlet-outlet-2d", None).unwrap();
+        let mut b = PermeableBoundaries::<2>::new(&case);
+        let phases = PhaseTable {
+            phases: vec![Phase {
+                name: "oil".into(),
+                kind: PhaseKind::Liquid,
+                rest_density: 1.0,
+                viscosity: 0.05,
+                gamma: 7.0,
+                sound_speed: 40.0,
+                artificial_viscosity: 0.0,
+            }],
+        };
+        let mut parts = Particles::<2>::default();
+        let dt = 0.003;
+        let mut id = 0;
+        let mut add = |parts: &mut Particles<2>, x: Real, u: Real| {
+            // Stored after the drift by dt (exchange looks back along the velocity).
+            parts.push([x + dt * u, 0.05], [u, 0.0], 2.5e-5, 0, id);
+            id += 1;
+        };
+        for k in 0..6 {
+            add(&mut parts, -0.0025 - 0.005 * k as Real, 1.0);
+        }
+        add(&mut parts, 0.002, -1.0);
+        add(&mut parts, 0.1, 1.0);
+        add(&mut parts, 0.329, 1.0);
+        let (spawned, deleted) = b.exchange(&phases, &mut parts, dt);
+        assert_eq!((spawned, deleted), (1, 2));
+        assert_eq!(parts.n_real, 8);
+        let new = parts
+            .particle_id
+            .iter()
+            .position(|&i| i == SPAWN_STRIDE)
+            .unwrap();
+        assert!((parts.pos[new][0] - (0.0005 - 0.03)).abs() < 1e-15);
+        assert_eq!(parts.vel[new], [1.0, 0.0]);
+        assert!(!parts.particle_id.contains(&6) && !parts.particle_id.contains(&8));
+        assert_eq!((b.inflow_count, b.outflow_count), (1, 2));
+        let m = b.domain_mass(&phases, &parts);
+        // Before the drift the domain (outside the inlet buffer) held the back-flowing
+        // particle and the two downstream ones.
+        let before = 3.0 * 2.5e-5;
+        assert!((m - (before + b.inflow_mass - b.outflow_mass)).abs() < 1e-20);
+        assert!((m - 2.0 * 2.5e-5).abs() < 1e-20);
+    }
 
     #[test]
     fn piecewise_linear_profile_interpolates_and_clamps() {
