@@ -184,6 +184,8 @@ pub struct PairScratch<const D: usize> {
     pos: Vec<Vector<D>>,
     flags: Vec<u8>,
     hits: Vec<u32>,
+    /// Particle index of every slot ([`build_boundary_pairs`]).
+    order: Vec<u32>,
 }
 
 /// Build the pair lists for the current positions and cell list.
@@ -303,9 +305,13 @@ pub fn build_pairs<const D: usize>(
 }
 
 /// Append to `out` the pairs of the cube-centred symmetric build that touch a cell `fresh`
-/// selects (the halo cells whose particles arrived after `out` was built by [`build_pairs`]),
-/// in the traversal order of [`build_pairs`]. With the fresh cells empty during that build,
-/// the two lists together hold every pair of a build over all particles exactly once.
+/// selects, after [`build_pairs`] made `out` from `cells` and `scratch`: the particles
+/// `start..` arrived since (the MPI halo copies and their periodic images), all in fresh cells
+/// (`cells.cell_of` has their cells; no earlier particle is in a fresh cell). Only the new
+/// particles are sorted (into `new_cells`) and the cell order of the others is reused, so the
+/// cost is that of the boundary layer. The pairs come in the traversal order of
+/// [`build_pairs`]; the two lists together hold every pair of a build over all particles
+/// exactly once.
 #[allow(clippy::too_many_arguments)]
 pub fn build_boundary_pairs<const D: usize>(
     out: &mut PairList,
@@ -313,25 +319,37 @@ pub fn build_boundary_pairs<const D: usize>(
     pos: &[Vector<D>],
     flags: &[u8],
     cells: &CellList,
+    new_cells: &mut CellList,
+    start: usize,
     grid: &Grid<D>,
     stencils: &Stencils<D>,
     cutoff: Real,
     fresh: impl Fn(&[usize; D]) -> bool,
 ) {
-    debug_assert!(out.symmetric);
-    scratch.pos.clear();
-    scratch
-        .pos
-        .extend(cells.order.iter().map(|&i| pos[i as usize]));
-    scratch.flags.clear();
-    scratch
-        .flags
-        .extend(cells.order.iter().map(|&i| flags[i as usize]));
-    let range = |c: usize| cells.cell_start[c] as usize..cells.cell_start[c + 1] as usize;
+    debug_assert!(out.symmetric && scratch.pos.len() == start && cells.order.len() == start);
+    new_cells.cell_of.clear();
+    new_cells.cell_of.extend_from_slice(&cells.cell_of[start..]);
+    new_cells.build(grid.cell_count());
+    scratch.order.clear();
+    scratch.order.extend_from_slice(&cells.order);
+    for &k in &new_cells.order {
+        let i = start + k as usize;
+        scratch.pos.push(pos[i]);
+        scratch.flags.push(flags[i]);
+        scratch.order.push(i as u32);
+    }
+    let range = |c: usize| {
+        let old = cells.cell_start[c] as usize..cells.cell_start[c + 1] as usize;
+        if old.is_empty() {
+            start + new_cells.cell_start[c] as usize..start + new_cells.cell_start[c + 1] as usize
+        } else {
+            old
+        }
+    };
     let mut b = Builder {
         pos: &scratch.pos,
         flags: &scratch.flags,
-        order: &cells.order,
+        order: &scratch.order,
         rc2: cutoff * cutoff,
         out,
     };

@@ -106,8 +106,13 @@ fn check<const D: usize>(lo: Vector<D>, hi: Vector<D>, imaged: [bool; D], n: usi
     }
     assert!(parts.len() > start + n / 8, "halo copies made");
     add_periodic_ghosts_from(&mut parts, &grid, &mut cells, start);
-    cells.build(grid.cell_count());
+    let interior_flags = flags.clone();
     role_flags(&parts, &phases, &mut flags);
+    assert_eq!(
+        flags[..start],
+        interior_flags[..],
+        "roles of the particles the rank had"
+    );
     let interior = pairs.fluid.len();
     build_boundary_pairs(
         &mut pairs,
@@ -115,6 +120,8 @@ fn check<const D: usize>(lo: Vector<D>, hi: Vector<D>, imaged: [bool; D], n: usi
         &parts.pos,
         &flags,
         &cells,
+        &mut CellList::default(),
+        start,
         &grid,
         &stencils,
         cutoff,

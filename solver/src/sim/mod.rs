@@ -26,7 +26,7 @@ use crate::kernel::Kernel;
 use crate::math::{norm, norm2, Real, Vector};
 use crate::pairs::{
     build_boundary_pairs, build_pairs, role_flags, PairList, PairOrder, PairScratch, Stencils,
-    OWNED_FLUID, OWNED_WALL,
+    FLUID, OWNED_FLUID, OWNED_WALL,
 };
 use crate::particles::{Particles, PhaseTable};
 use crate::physics::density::{add_number_density, number_density};
@@ -76,6 +76,8 @@ pub struct StepInfo {
 struct Workspace<const D: usize> {
     compactor: Compactor<D>,
     cells: CellList,
+    /// The cells of the particles that arrive with the MPI halo.
+    halo_cells: CellList,
     pairs: PairList,
     pair_scratch: PairScratch<D>,
     flags: Vec<u8>,
@@ -417,8 +419,10 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
 
     /// The same for a parallel run, split so the halo messages overlap the interior: while
     /// they fly, the local periodic images, cells, pairs and σ of the particles the rank has;
-    /// then the images of the remote ghosts, the pairs touching their cells and their σ terms.
-    /// Whether the messages overlap or are received first, the arithmetic is the same.
+    /// then the images of the remote ghosts, the pairs touching their cells (sorting only the
+    /// new particles) and their σ terms. Whether the messages overlap or are received first,
+    /// the arithmetic is the same; against a build over all particles at once only the order
+    /// of the pairs (and so of the sums) differs.
     fn neighbours_split(&mut self) {
         let ws = &mut self.ws;
         let grid = &self.grid;
@@ -459,8 +463,10 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let t0 = timers.start();
         let start = crate::parallel::halo_start(&self.par, parts);
         add_periodic_ghosts_from(parts, grid, &mut ws.cells, start);
-        ws.cells.build(grid.cell_count());
-        role_flags(parts, phases, &mut ws.flags);
+        // Every new particle is a ghost.
+        let ghost_role = |ph: u8| if phases.get(ph).is_fluid() { FLUID } else { 0 };
+        ws.flags
+            .extend(parts.phase[start..].iter().map(|&ph| ghost_role(ph)));
         timers.stop(TimerPhase::CellList, t0);
         let t0 = timers.start();
         let interior = ws.pairs.fluid.len();
@@ -474,6 +480,8 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             &parts.pos,
             &ws.flags,
             &ws.cells,
+            &mut ws.halo_cells,
+            start,
             grid,
             stencils,
             cutoff,
