@@ -434,13 +434,9 @@ fn exchange_records(world: &SimpleCommunicator, b: &mut Buffers, rec: usize) -> 
     t0.elapsed().as_secs_f64()
 }
 
-/// Refresh σ, ρ, p and v of the remote ghosts from their owners (the second halo exchange).
-pub(crate) fn refresh<const D: usize>(
-    world: &SimpleCommunicator,
-    parts: &mut Particles<D>,
-    b: &mut Buffers,
-) -> f64 {
-    let rec = 3 + D;
+const FIELD_REC: usize = 3;
+
+fn pack_fields<const D: usize>(parts: &Particles<D>, b: &mut Buffers) {
     b.send.clear();
     for &i in &b.halo_idx {
         let i = i as usize;
@@ -449,15 +445,88 @@ pub(crate) fn refresh<const D: usize>(
         b.send.push(parts.p[i]);
         b.send.extend_from_slice(&parts.vel[i]);
     }
-    let seconds = exchange_records(world, b, rec);
+}
+
+fn unpack_fields<const D: usize>(parts: &mut Particles<D>, b: &Buffers) {
     let base = b.halo_base;
-    for (k, r) in b.recv.chunks_exact(rec).enumerate() {
+    for (k, r) in b.recv.chunks_exact(FIELD_REC + D).enumerate() {
         let g = base + k;
         parts.sigma[g] = r[0];
         parts.rho[g] = r[1];
         parts.p[g] = r[2];
         parts.vel[g] = std::array::from_fn(|d| r[3 + d]);
     }
+}
+
+/// Refresh σ, ρ, p and v of the remote ghosts from their owners (before the wall pass).
+pub(crate) fn refresh<const D: usize>(
+    world: &SimpleCommunicator,
+    parts: &mut Particles<D>,
+    b: &mut Buffers,
+) -> f64 {
+    pack_fields(parts, b);
+    let seconds = exchange_records(world, b, FIELD_REC + D);
+    unpack_fields(parts, b);
+    seconds
+}
+
+/// [`refresh`] with `interior` running while the messages fly (after they arrived with
+/// `overlap = false`), on the owned particles and their local images already refreshed; it
+/// must read nothing at or after the first remote ghost, which is written when the messages
+/// are in, followed by the local images of all ghosts. Returns the seconds in MPI.
+pub(crate) fn refresh_overlapped<const D: usize>(
+    world: &SimpleCommunicator,
+    parts: &mut Particles<D>,
+    b: &mut Buffers,
+    overlap: bool,
+    interior: impl FnOnce(&mut Particles<D>),
+) -> f64 {
+    let rec = FIELD_REC + D;
+    pack_fields(parts, b);
+    let t0 = Instant::now();
+    let total: Count = b.halo_recv.iter().sum();
+    b.recv.clear();
+    b.recv.resize(total as usize * rec, 0.0);
+    let mut seconds = 0.0;
+    let (send, recv) = (&b.send, &mut b.recv);
+    mpi::request::scope(|scope| {
+        let mut requests = Vec::with_capacity(2 * b.neighbours.len());
+        let mut rest = &mut recv[..];
+        for (&r, &c) in b.neighbours.iter().zip(&b.halo_recv) {
+            let (mine, tail) = rest.split_at_mut(c as usize * rec);
+            rest = tail;
+            requests.push(
+                world
+                    .process_at_rank(r as i32)
+                    .immediate_receive_into_with_tag(scope, mine, REFRESH_TAG),
+            );
+        }
+        let mut at = 0;
+        for (&r, &c) in b.neighbours.iter().zip(&b.halo_send) {
+            let n = c as usize * rec;
+            requests.push(world.process_at_rank(r as i32).immediate_send_with_tag(
+                scope,
+                &send[at..at + n],
+                REFRESH_TAG,
+            ));
+            at += n;
+        }
+        if !overlap {
+            for q in requests.drain(..) {
+                q.wait();
+            }
+        }
+        seconds += t0.elapsed().as_secs_f64();
+        parts.update_ghosts();
+        interior(parts);
+        let t0 = Instant::now();
+        for q in requests {
+            q.wait();
+        }
+        seconds += t0.elapsed().as_secs_f64();
+    });
+    unpack_fields(parts, b);
+    parts.update_ghosts();
     seconds
 }
 

@@ -15,7 +15,8 @@
 //!    (the interior), then the pairs touching the remote ghosts (the boundary layer,
 //!    [`crate::pairs::build_boundary_pairs`]) and their density terms are added;
 //! 3. at each ghost refresh: `update_ghosts` — σ, ρ, p, v of remote ghosts by message, then
-//!    the local images;
+//!    the local images; the last refresh before the forces (`update_ghosts_overlapped`) flies
+//!    while the interior pairs add their forces;
 //! 4. in the Δt: `global_max` of the fastest speed, so every rank takes the same Δt;
 //! 5. with surface tension, between the normal and the curvature pass: `refresh_normals` —
 //!    the unit interface normals of the remote ghosts (the curvature of a particle near a cut
@@ -300,18 +301,35 @@ pub(crate) fn halo_start<const D: usize>(par: &Option<Exchange<D>>, parts: &Part
     par.as_ref().map_or(parts.len(), |ex| ex.buffers.halo_base)
 }
 
-/// Hook 3: refresh of the ghosts' σ, ρ, p, v (remote by message, then local images);
-/// `after_walls`: the refresh after the wall pass, which only wall particles need.
+/// Hook 3: refresh of the ghosts' σ, ρ, p, v before the wall pass (remote by message when
+/// some rank has walls, then the local images); without walls anywhere the refresh of
+/// [`update_ghosts_overlapped`] is the only one a step needs.
 pub(crate) fn update_ghosts<const D: usize>(
     par: &mut Option<Exchange<D>>,
     parts: &mut Particles<D>,
-    after_walls: bool,
 ) {
-    if let Some(ex) = par.as_mut().filter(|ex| ex.walls_anywhere || !after_walls) {
+    if let Some(ex) = par.as_mut().filter(|ex| ex.walls_anywhere) {
         let s = exchange::refresh(&ex.world, parts, &mut ex.buffers);
         ex.add_time(s);
     }
     parts.update_ghosts();
+}
+
+/// Hook 3b: the last refresh of σ, ρ, p, v before the forces, with `interior` (the forces of
+/// the pairs among the particles the rank had before the halo) running while it flies
+/// ([`exchange::refresh_overlapped`]); serially: the local images, then `interior`.
+pub(crate) fn update_ghosts_overlapped<const D: usize>(
+    par: &mut Option<Exchange<D>>,
+    parts: &mut Particles<D>,
+    interior: impl FnOnce(&mut Particles<D>),
+) {
+    let Some(ex) = par else {
+        parts.update_ghosts();
+        interior(parts);
+        return;
+    };
+    let s = exchange::refresh_overlapped(&ex.world, parts, &mut ex.buffers, ex.overlap, interior);
+    ex.add_time(s);
 }
 
 /// Hook 4: the maximum over all ranks.

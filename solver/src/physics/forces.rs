@@ -37,9 +37,14 @@ pub struct ForceFactors {
 
 impl ForceFactors {
     pub fn update(&mut self, sigma: &[Real], p: &[Real]) {
-        self.p_over_sigma2.clear();
-        self.inv_sigma2.clear();
-        for (&s, &pp) in sigma.iter().zip(p) {
+        self.update_from(sigma, p, 0);
+    }
+
+    /// Recompute the factors of particles `start..` only (the MPI ghosts after their refresh).
+    pub fn update_from(&mut self, sigma: &[Real], p: &[Real], start: usize) {
+        self.p_over_sigma2.truncate(start);
+        self.inv_sigma2.truncate(start);
+        for (&s, &pp) in sigma[start..].iter().zip(&p[start..]) {
             let inv = 1.0 / (s * s);
             self.inv_sigma2.push(inv);
             self.p_over_sigma2.push(pp * inv);
@@ -61,16 +66,47 @@ pub fn pair_forces<const D: usize, K: Kernel<D>>(
     force: &mut [Vector<D>],
 ) {
     force.fill([0.0; D]);
+    add_pair_forces(
+        kernel,
+        &pairs.fluid,
+        pairs.symmetric,
+        pos,
+        vel,
+        phase,
+        n_phases,
+        eta_pair,
+        factors,
+        gradient_scale,
+        force,
+    );
+}
+
+/// Add the pressure and viscous forces of `fluid` pairs to `force` (a parallel step adds its
+/// interior pairs while the ghost refresh flies, then the boundary pairs, [`crate::sim`]).
+#[allow(clippy::too_many_arguments)]
+pub fn add_pair_forces<const D: usize, K: Kernel<D>>(
+    kernel: &K,
+    fluid: &[[u32; 2]],
+    symmetric: bool,
+    pos: &[Vector<D>],
+    vel: &[Vector<D>],
+    phase: &[u8],
+    n_phases: usize,
+    eta_pair: &[Real],
+    factors: &ForceFactors,
+    gradient_scale: Real,
+    force: &mut [Vector<D>],
+) {
     let ps2 = &factors.p_over_sigma2;
     let is2 = &factors.inv_sigma2;
-    for &[i, j] in &pairs.fluid {
+    for &[i, j] in fluid {
         let (i, j) = (i as usize, j as usize);
         let f = pair_force(kernel, i, j, pos, vel, phase, n_phases, eta_pair, ps2, is2);
         let f: Vector<D> = std::array::from_fn(|d| f[d] * gradient_scale);
         for d in 0..D {
             force[i][d] += f[d];
         }
-        if pairs.symmetric {
+        if symmetric {
             for d in 0..D {
                 force[j][d] -= f[d];
             }

@@ -31,7 +31,7 @@ use crate::pairs::{
 use crate::particles::{Particles, PhaseTable};
 use crate::physics::density::{add_number_density, number_density};
 use crate::physics::eos::{tait_table, Tait};
-use crate::physics::forces::{pair_forces, pair_viscosity_table, ForceFactors};
+use crate::physics::forces::{add_pair_forces, pair_viscosity_table, ForceFactors};
 use crate::physics::shifting::{consistency_sums, shift};
 use crate::physics::surface_tension::SurfaceTension;
 use crate::physics::timestep::{time_step, Limit, TimeStepFactors};
@@ -79,6 +79,9 @@ struct Workspace<const D: usize> {
     /// The cells of the particles that arrive with the MPI halo.
     halo_cells: CellList,
     pairs: PairList,
+    /// How many of `pairs.fluid` come from the interior build of a parallel step (0 when the
+    /// remote ghosts were there from the start).
+    interior_pairs: usize,
     pair_scratch: PairScratch<D>,
     flags: Vec<u8>,
     walls: Vec<u32>,
@@ -298,7 +301,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             let world = self.par.as_ref().map(|ex| ex.world());
             self.boundaries.impose(&self.phases, parts, world, dt > 0.0);
         }
-        crate::parallel::update_ghosts(&mut self.par, parts, false);
+        crate::parallel::update_ghosts(&mut self.par, parts);
         self.timers.stop(TimerPhase::Density, t0);
 
         let t0 = self.timers.start();
@@ -321,23 +324,55 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             &mut parts.sigma,
             &mut ws.wall_sums,
         );
-        crate::parallel::update_ghosts(&mut self.par, parts, true);
         self.timers.stop(TimerPhase::Walls, t0);
 
         let t0 = self.timers.start();
-        ws.factors.update(&parts.sigma, &parts.p);
-        pair_forces(
-            &self.kernel,
-            &ws.pairs,
-            &parts.pos,
-            &parts.vel,
-            &parts.phase,
-            self.phases.phases.len(),
-            &self.eta_pair,
-            &ws.factors,
-            self.physics.gradient_scale,
-            &mut parts.acc,
-        );
+        // The last ghost refresh of the step flies while the pairs among the particles the rank
+        // had before the halo (`ws.interior_pairs`, all pairs serially) add their forces; the
+        // pairs touching remote ghosts follow. Same pairs, same order as one pass.
+        let all = ws.pairs.fluid.len();
+        let interior = if self.par.is_none() {
+            all
+        } else {
+            ws.interior_pairs
+        };
+        let halo_base = crate::parallel::halo_start(&self.par, parts);
+        let (kernel, n_phases, eta) = (&self.kernel, self.phases.phases.len(), &self.eta_pair);
+        let scale = self.physics.gradient_scale;
+        let symmetric = ws.pairs.symmetric;
+        crate::parallel::update_ghosts_overlapped(&mut self.par, parts, |parts| {
+            ws.factors.update(&parts.sigma, &parts.p);
+            parts.acc.fill([0.0; D]);
+            add_pair_forces(
+                kernel,
+                &ws.pairs.fluid[..interior],
+                symmetric,
+                &parts.pos,
+                &parts.vel,
+                &parts.phase,
+                n_phases,
+                eta,
+                &ws.factors,
+                scale,
+                &mut parts.acc,
+            );
+        });
+        if interior < all {
+            ws.factors.update_from(&parts.sigma, &parts.p, halo_base);
+            add_pair_forces(
+                kernel,
+                &ws.pairs.fluid[interior..],
+                symmetric,
+                &parts.pos,
+                &parts.vel,
+                &parts.phase,
+                n_phases,
+                eta,
+                &ws.factors,
+                scale,
+                &mut parts.acc,
+            );
+        }
         if self.surface.is_active() {
             self.surface.add_forces(
                 &self.kernel,
@@ -418,6 +453,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         self.timers.stop(TimerPhase::Pairs, t0);
         let t0 = self.timers.start();
         number_density(&self.kernel, &ws.pairs, &parts.pos, &mut parts.sigma);
+        ws.interior_pairs = 0;
         self.timers.stop(TimerPhase::Density, t0);
     }
 
@@ -474,6 +510,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         timers.stop(TimerPhase::CellList, t0);
         let t0 = timers.start();
         let interior = ws.pairs.fluid.len();
+        ws.interior_pairs = interior;
         // The remote ghosts sit in the halo layers of the axes without local images.
         let fresh = |c: &[usize; D]| {
             (0..D).any(|d| !grid.periodic[d] && (c[d] == 0 || c[d] == grid.n[d] + 1))
