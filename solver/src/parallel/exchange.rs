@@ -11,10 +11,10 @@
 //! sender's particle order, the same in the halo and in its refreshes, so a step is
 //! deterministic for a given rank count.
 //!
-//! Two exchanges are non-blocking and overlap interior work: the halo ([`halo`]: the sends
+//! Two exchanges are non-blocking and overlap interior work: the halo (`halo`: the sends
 //! are posted, the caller builds the pairs and density among the particles the rank has,
 //! [`crate::sim`], then the ghosts are received — `MPI_Mprobe` gives each message's size — and
-//! appended) and the last field refresh before the forces ([`refresh_overlapped`]: the forces
+//! appended) and the last field refresh before the forces (`refresh_overlapped`: the forces
 //! of those interior pairs run while σ, ρ, p, v of the remote ghosts fly). With
 //! `parallel.overlap = false` the receives complete before the interior work instead: the same
 //! arithmetic in the same order, so both give bitwise identical states. Splitting the pairs
