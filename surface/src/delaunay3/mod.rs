@@ -3,7 +3,7 @@
 //! Layout: flat arrays of tetrahedra (`tets[t]` = four vertex indices, positively oriented) and
 //! neighbours (`nbrs[t][i]` = `4·u + j`: tetrahedron `u` lies across the face opposite vertex
 //! `i` of `t`, and `t` is across face `j` of `u`), no per-tetrahedron allocation. Point location
-//! walks from the last created tetrahedron; the cavity of a new point is found by a stack-based
+//! walks from the last created tetrahedron; the cavity of a new point is found by a breadth-first
 //! search with the perturbed in-sphere test, and refilled by a star of new tetrahedra whose
 //! mutual faces are linked through a small hash table keyed by the cavity-boundary edge.
 //!
@@ -65,7 +65,6 @@ struct Scratch {
     /// needs, and a dense array of marks keeps those reads in cache.
     marks: Vec<u32>,
     stamp: u32,
-    stack: Vec<u32>,
     cavity: Vec<u32>,
     /// Boundary facets: (new tetrahedron's vertices, index of the new point, outer neighbour).
     boundary: Vec<([u32; 4], u8, u32)>,
@@ -150,7 +149,6 @@ impl Delaunay3 {
         let mut sc = Scratch {
             marks: Vec::with_capacity(7 * n + 16),
             stamp: 1,
-            stack: Vec::new(),
             cavity: Vec::new(),
             boundary: Vec::new(),
             free: Vec::new(),
@@ -283,11 +281,13 @@ impl Delaunay3 {
         let (conflict, outside) = (sc.stamp, sc.stamp + 1);
         sc.cavity.clear();
         sc.boundary.clear();
-        sc.stack.clear();
         sc.marks[t0 as usize] = conflict;
         sc.cavity.push(t0);
-        sc.stack.push(t0);
-        while let Some(t) = sc.stack.pop() {
+        // Breadth-first: the cavity list is its own queue.
+        let mut next = 0;
+        while next < sc.cavity.len() {
+            let t = sc.cavity[next];
+            next += 1;
             for i in 0..4 {
                 let code = self.tets[t as usize].n[i];
                 let is_boundary = if code == NONE {
@@ -307,7 +307,6 @@ impl Delaunay3 {
                     ) {
                         sc.marks[u as usize] = conflict;
                         sc.cavity.push(u);
-                        sc.stack.push(u);
                         false
                     } else {
                         sc.marks[u as usize] = outside;
@@ -321,7 +320,11 @@ impl Delaunay3 {
                 }
             }
         }
-        for &t in &sc.cavity {
+        // The star has more tetrahedra than the cavity (F = C + 2 for a cavity without inner
+        // vertices, and more otherwise), so it overwrites the cavity's slots in place; only a
+        // remainder, if any, goes to the free list.
+        let reuse = sc.cavity.len().min(sc.boundary.len());
+        for &t in &sc.cavity[reuse..] {
             self.tets[t as usize] = DEAD;
             sc.free.push(t);
         }
@@ -333,13 +336,14 @@ impl Delaunay3 {
         let mut newest = NONE;
         for b in 0..sc.boundary.len() {
             let (v, i, code) = sc.boundary[b];
-            let nt = match sc.free.pop() {
-                Some(t) => t,
-                None => {
-                    self.tets.push(DEAD);
-                    sc.marks.push(0);
-                    (self.tets.len() - 1) as u32
-                }
+            let nt = if b < reuse {
+                sc.cavity[b]
+            } else if let Some(t) = sc.free.pop() {
+                t
+            } else {
+                self.tets.push(DEAD);
+                sc.marks.push(0);
+                (self.tets.len() - 1) as u32
             };
             let i = i as usize;
             self.tets[nt as usize] = Tet { v, n: [NONE; 4] };
