@@ -46,23 +46,14 @@ fn oscillating_droplet_period_density_ratio_770() {
     assert_passed(&oscillating_droplet(&case, 0.10).unwrap());
 }
 
-/// Mass balance through the permeable boundaries: particle counts balance exactly and
-/// mass(t) = mass(0) + in − out to round-off after every step.
+/// The channel with a permeable inlet and outlet, run for 2.2 flow-through times (t = 1 s):
+/// the outlet profile within 2 % of the inlet parabola, mass(t) = mass(0) + in − out to
+/// round-off after every step with particle counts that balance exactly, and a particle count
+/// in the channel that stays within 2 % (nothing piles up in front of the outlet).
 #[test]
-fn channel_inlet_outlet_mass_balance_is_exact() {
+fn channel_inlet_outlet_profile_and_mass_balance() {
     let case = sample("channel-inlet-outlet-2d", None).unwrap();
-    let m = channel_inlet_outlet(&case).unwrap();
-    println!("{}", m.summary());
-    assert!(m.checks[1].passed(), "{}", m.summary());
-}
-
-#[test]
-#[ignore = "fails its bar: the outlet profile deviates 5.3 % (bar 2 %) from the inlet parabola at t = 0.3 s, and the run becomes unstable after t = 0.5 s (particles accumulate near the outlet buffer); see the multiphase report"]
-fn channel_inlet_outlet_profile_matches_the_inlet() {
-    let case = sample("channel-inlet-outlet-2d", None).unwrap();
-    let m = channel_inlet_outlet(&case).unwrap();
-    println!("{}", m.summary());
-    assert!(m.checks[0].passed(), "{}", m.summary());
+    assert_passed(&channel_inlet_outlet(&case).unwrap());
 }
 
 /// CI size R/dx = 7.5 (27 000 particles); the 10 % bar for the 3D Laplace jump 2σ/R.
@@ -104,22 +95,24 @@ fn prefilmer_full_case_is_the_paper_resolution() {
     assert_eq!(case.dx, 5e-6);
 }
 
+/// CI size R/dx = 12.5 (1350 fluid particles, ~8 s). The fitted angle falls monotonically from
+/// 88° to 60.5° at t = 1.35 and 56.9° at t = 1.5: within the bar at the end, but still creeping
+/// (the spreading does not stop exactly at 60°).
 #[test]
-#[ignore = "fails its bar at CI size: the fitted angle reaches 59–60° at t = 0.3–0.9 but wanders between 50° and 74° and ends at 51.7° (t = 1.5); see the multiphase report"]
 fn contact_angle_60_degrees() {
     let case = sample("contact-angle-2d", Some(0.02)).unwrap();
     assert_passed(&contact_angle(&case, 60.0).unwrap());
 }
 
+/// The half disc starts at 90°; the fitted angle stays within 89–94° over the run.
 #[test]
-#[ignore = "not measured before the deadline (the 60° and 120° cases fail their bars); see the multiphase report"]
 fn contact_angle_90_degrees() {
     let case = sample("contact-angle-2d", Some(0.02)).unwrap();
     assert_passed(&contact_angle(&case, 90.0).unwrap());
 }
 
 #[test]
-#[ignore = "fails its bar at CI size: the fitted angle reaches 116–125° at t = 0.15–0.9 and then drifts to 95.6° (t = 1.5); see the multiphase report"]
+#[ignore = "fails its bar at CI size: the fitted angle rises to 112.6° at t = 0.45, stays at 108–112° and ends at 105.1° at t = 1.5 (bar 115°); the receding contact line hardly retracts (liquid foot 0.46–0.5 wide against 0.34 for a 120° cap); see the multiphase report"]
 fn contact_angle_120_degrees() {
     let case = sample("contact-angle-2d", Some(0.02)).unwrap();
     assert_passed(&contact_angle(&case, 120.0).unwrap());
