@@ -76,22 +76,28 @@ struct Scratch {
 
 const EMPTY_KEY: u64 = u64::MAX;
 
-/// `OTHER_TWO[i][j]`: the two corner slots other than `i` and `j` (`i ≠ j`), i.e. the edge of
-/// face `j` of a new tetrahedron that does not contain its new point at slot `i`.
-const OTHER_TWO: [[[usize; 2]; 4]; 4] = {
-    let mut t = [[[0; 2]; 4]; 4];
+/// `STAR_FACES[i]`: for a new tetrahedron whose new point sits at slot `i`, its three other
+/// faces `j` with the two slots of face `j`'s edge that does not contain the new point (the
+/// key under which the neighbouring new tetrahedron across face `j` is found).
+const STAR_FACES: [[[usize; 3]; 3]; 4] = {
+    let mut t = [[[0; 3]; 3]; 4];
     let mut i = 0;
     while i < 4 {
+        let mut f = 0;
         let mut j = 0;
         while j < 4 {
-            let mut n = 0;
-            let mut k = 0;
-            while k < 4 {
-                if k != i && k != j && n < 2 {
-                    t[i][j][n] = k;
-                    n += 1;
+            if j != i {
+                t[i][f][0] = j;
+                let mut n = 1;
+                let mut k = 0;
+                while k < 4 {
+                    if k != i && k != j {
+                        t[i][f][n] = k;
+                        n += 1;
+                    }
+                    k += 1;
                 }
-                k += 1;
+                f += 1;
             }
             j += 1;
         }
@@ -345,25 +351,22 @@ impl Delaunay3 {
                 sc.marks.push(0);
                 (self.tets.len() - 1) as u32
             };
-            let i = i as usize;
-            self.tets[nt as usize] = Tet { v, n: [NONE; 4] };
+            // Slots are below 4; the masks let the compiler drop the bounds checks.
+            let i = i as usize & 3;
+            let mut n = [NONE; 4];
+            n[i] = code;
             sc.marks[nt as usize] = 0;
-            self.tets[nt as usize].n[i] = code;
             if code != NONE {
                 self.tets[(code >> 2) as usize].n[(code & 3) as usize] = nt * 4 + i as u32;
             }
-            for j in 0..4 {
-                if j == i {
-                    continue;
-                }
-                let [ka, kb] = OTHER_TWO[i][j];
-                let (a, bb) = (v[ka], v[kb]);
+            for &[j, ka, kb] in &STAR_FACES[i] {
+                let (j, a, bb) = (j & 3, v[ka & 3], v[kb & 3]);
                 let key = ((a.min(bb) as u64) << 32) | a.max(bb) as u64;
                 let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 40) as usize & mask;
                 loop {
                     let (k, val) = sc.table[h];
                     if k == key {
-                        self.tets[nt as usize].n[j] = val;
+                        n[j] = val;
                         self.tets[(val >> 2) as usize].n[(val & 3) as usize] = nt * 4 + j as u32;
                         sc.table[h].0 = EMPTY_KEY - 1;
                         break;
@@ -376,6 +379,7 @@ impl Delaunay3 {
                     h = (h + 1) & mask;
                 }
             }
+            self.tets[nt as usize] = Tet { v, n };
             newest = nt;
         }
         for &h in &sc.touched {
