@@ -48,10 +48,14 @@ pub fn run_all(out: &Path, quick: bool) -> anyhow::Result<()> {
         0.10,
     )?);
     for angle in [60.0, 90.0, 120.0] {
-        push(contact_angle(
-            &sample("contact-angle-2d", dx(0.01, 0.02))?,
-            angle,
-        )?);
+        let mut case = sample("contact-angle-2d", dx(0.01, 0.02))?;
+        // At R/dx = 25 the contact line moves about half as fast as at the CI size: at t = 1.5
+        // the 60° and 120° drops are still relaxing (64.6°, 114.5°), at t = 3 they have
+        // settled (63.5°, 117.4°; 90°: 89.4°).
+        if !quick {
+            case.time.end_time = 3.0;
+        }
+        push(contact_angle(&case, angle)?);
     }
     push(channel_inlet_outlet(&sample(
         "channel-inlet-outlet-2d",
