@@ -3,7 +3,7 @@
 //! Layout: flat arrays of tetrahedra (`tets[t]` = four vertex indices, positively oriented) and
 //! neighbours (`nbrs[t][i]` = `4·u + j`: tetrahedron `u` lies across the face opposite vertex
 //! `i` of `t`, and `t` is across face `j` of `u`), no per-tetrahedron allocation. Point location
-//! walks from the last created tetrahedron; the cavity of a new point is found by a stack-based
+//! walks from the last created tetrahedron; the cavity of a new point is found by a breadth-first
 //! search with the perturbed in-sphere test, and refilled by a star of new tetrahedra whose
 //! mutual faces are linked through a small hash table keyed by the cavity-boundary edge.
 //!
@@ -65,7 +65,6 @@ struct Scratch {
     /// needs, and a dense array of marks keeps those reads in cache.
     marks: Vec<u32>,
     stamp: u32,
-    stack: Vec<u32>,
     cavity: Vec<u32>,
     /// Boundary facets: (new tetrahedron's vertices, index of the new point, outer neighbour).
     boundary: Vec<([u32; 4], u8, u32)>,
@@ -77,22 +76,28 @@ struct Scratch {
 
 const EMPTY_KEY: u64 = u64::MAX;
 
-/// `OTHER_TWO[i][j]`: the two corner slots other than `i` and `j` (`i ≠ j`), i.e. the edge of
-/// face `j` of a new tetrahedron that does not contain its new point at slot `i`.
-const OTHER_TWO: [[[usize; 2]; 4]; 4] = {
-    let mut t = [[[0; 2]; 4]; 4];
+/// `STAR_FACES[i]`: for a new tetrahedron whose new point sits at slot `i`, its three other
+/// faces `j` with the two slots of face `j`'s edge that does not contain the new point (the
+/// key under which the neighbouring new tetrahedron across face `j` is found).
+const STAR_FACES: [[[usize; 3]; 3]; 4] = {
+    let mut t = [[[0; 3]; 3]; 4];
     let mut i = 0;
     while i < 4 {
+        let mut f = 0;
         let mut j = 0;
         while j < 4 {
-            let mut n = 0;
-            let mut k = 0;
-            while k < 4 {
-                if k != i && k != j && n < 2 {
-                    t[i][j][n] = k;
-                    n += 1;
+            if j != i {
+                t[i][f][0] = j;
+                let mut n = 1;
+                let mut k = 0;
+                while k < 4 {
+                    if k != i && k != j {
+                        t[i][f][n] = k;
+                        n += 1;
+                    }
+                    k += 1;
                 }
-                k += 1;
+                f += 1;
             }
             j += 1;
         }
@@ -150,7 +155,6 @@ impl Delaunay3 {
         let mut sc = Scratch {
             marks: Vec::with_capacity(7 * n + 16),
             stamp: 1,
-            stack: Vec::new(),
             cavity: Vec::new(),
             boundary: Vec::new(),
             free: Vec::new(),
@@ -283,11 +287,13 @@ impl Delaunay3 {
         let (conflict, outside) = (sc.stamp, sc.stamp + 1);
         sc.cavity.clear();
         sc.boundary.clear();
-        sc.stack.clear();
         sc.marks[t0 as usize] = conflict;
         sc.cavity.push(t0);
-        sc.stack.push(t0);
-        while let Some(t) = sc.stack.pop() {
+        // Breadth-first: the cavity list is its own queue.
+        let mut next = 0;
+        while next < sc.cavity.len() {
+            let t = sc.cavity[next];
+            next += 1;
             for i in 0..4 {
                 let code = self.tets[t as usize].n[i];
                 let is_boundary = if code == NONE {
@@ -307,7 +313,6 @@ impl Delaunay3 {
                     ) {
                         sc.marks[u as usize] = conflict;
                         sc.cavity.push(u);
-                        sc.stack.push(u);
                         false
                     } else {
                         sc.marks[u as usize] = outside;
@@ -321,7 +326,11 @@ impl Delaunay3 {
                 }
             }
         }
-        for &t in &sc.cavity {
+        // The star has more tetrahedra than the cavity (F = C + 2 for a cavity without inner
+        // vertices, and more otherwise), so it overwrites the cavity's slots in place; only a
+        // remainder, if any, goes to the free list.
+        let reuse = sc.cavity.len().min(sc.boundary.len());
+        for &t in &sc.cavity[reuse..] {
             self.tets[t as usize] = DEAD;
             sc.free.push(t);
         }
@@ -333,33 +342,31 @@ impl Delaunay3 {
         let mut newest = NONE;
         for b in 0..sc.boundary.len() {
             let (v, i, code) = sc.boundary[b];
-            let nt = match sc.free.pop() {
-                Some(t) => t,
-                None => {
-                    self.tets.push(DEAD);
-                    sc.marks.push(0);
-                    (self.tets.len() - 1) as u32
-                }
+            let nt = if b < reuse {
+                sc.cavity[b]
+            } else if let Some(t) = sc.free.pop() {
+                t
+            } else {
+                self.tets.push(DEAD);
+                sc.marks.push(0);
+                (self.tets.len() - 1) as u32
             };
-            let i = i as usize;
-            self.tets[nt as usize] = Tet { v, n: [NONE; 4] };
+            // Slots are below 4; the masks let the compiler drop the bounds checks.
+            let i = i as usize & 3;
+            let mut n = [NONE; 4];
+            n[i] = code;
             sc.marks[nt as usize] = 0;
-            self.tets[nt as usize].n[i] = code;
             if code != NONE {
                 self.tets[(code >> 2) as usize].n[(code & 3) as usize] = nt * 4 + i as u32;
             }
-            for j in 0..4 {
-                if j == i {
-                    continue;
-                }
-                let [ka, kb] = OTHER_TWO[i][j];
-                let (a, bb) = (v[ka], v[kb]);
+            for &[j, ka, kb] in &STAR_FACES[i] {
+                let (j, a, bb) = (j & 3, v[ka & 3], v[kb & 3]);
                 let key = ((a.min(bb) as u64) << 32) | a.max(bb) as u64;
                 let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 40) as usize & mask;
                 loop {
                     let (k, val) = sc.table[h];
                     if k == key {
-                        self.tets[nt as usize].n[j] = val;
+                        n[j] = val;
                         self.tets[(val >> 2) as usize].n[(val & 3) as usize] = nt * 4 + j as u32;
                         sc.table[h].0 = EMPTY_KEY - 1;
                         break;
@@ -372,6 +379,7 @@ impl Delaunay3 {
                     h = (h + 1) & mask;
                 }
             }
+            self.tets[nt as usize] = Tet { v, n };
             newest = nt;
         }
         for &h in &sc.touched {
