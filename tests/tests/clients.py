@@ -1,7 +1,7 @@
 """What the real clients read from the pipeline's outputs, printed as JSON for the Rust test.
 
     clients.py h5part FILE      h5py: steps (numeric order), step attributes, datasets, phases
-    clients.py ply FILE...      trimesh: vertices, faces, watertight, winding, volume, volume of each body
+    clients.py ply FILE...      trimesh: vertices, faces, watertight, winding, volume, and each body's
     clients.py csv FILE         the csv module: the header and the rows of each step
 
 The script reports; the test decides. It fails only when a client cannot read a file.
@@ -56,7 +56,17 @@ def ply(paths):
             "watertight": bool(m.is_watertight),
             "winding_consistent": bool(m.is_winding_consistent),
             "volume": float(m.volume),
-            "body_volumes": sorted(float(b.volume) for b in m.split(only_watertight=False)),
+            "bodies": sorted(
+                (
+                    {
+                        "volume": float(b.volume),
+                        "watertight": bool(b.is_watertight),
+                        "winding_consistent": bool(b.is_winding_consistent),
+                    }
+                    for b in m.split(only_watertight=False)
+                ),
+                key=lambda b: b["volume"],
+            ),
             "vertex_properties": props,
         }
     return out

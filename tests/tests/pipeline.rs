@@ -291,27 +291,42 @@ fn check_series(outputs: &Outputs) -> Vec<f64> {
     times
 }
 
-/// Each PLY as trimesh reads it: a closed, consistently wound surface of two bodies (the drop
-/// and its satellite) with outward normals (positive volume), enclosing about the drops' volume.
+/// Each PLY as trimesh reads it: two closed, consistently wound bodies (the drop and its
+/// satellite) with outward normals (positive volume), enclosing about the drops' volume.
+///
+/// Faces joined only at an edge or a vertex are bodies of their own to trimesh. The α-shape of
+/// a particle cloud may keep a sliver tetrahedron of four nearly coplanar surface particles
+/// (zero volume) hanging at an edge of a drop, which makes that edge non-manifold and the whole
+/// mesh not watertight although each drop is closed; so closure is checked per body, and any
+/// body besides the two drops must enclose less than one lattice cell.
 fn check_meshes(outputs: &Outputs) -> Vec<usize> {
     let paths: Vec<&Path> = outputs.meshes.iter().map(PathBuf::as_path).collect();
     let report = client("ply", &paths);
     let drops = 4.0 / 3.0 * std::f64::consts::PI * (0.4f64.powi(3) + 0.2f64.powi(3));
+    let cell = DX.powi(3);
     let mut faces = Vec::new();
     for path in &outputs.meshes {
         let m = &report[path.to_str().unwrap()];
-        assert_eq!(m["watertight"], true, "{}: {m}", path.display());
-        assert_eq!(m["winding_consistent"], true, "{}: {m}", path.display());
-        // Faces joined only at a vertex or an edge are bodies of their own to trimesh: the
-        // α-shape may add such small pieces (a tetrahedron of 4 surface particles) to the two
-        // drops, so the bodies of more than one lattice cell are counted.
-        let bodies = m["body_volumes"]
-            .as_array()
-            .unwrap()
+        let props = m["vertex_properties"].as_array().unwrap();
+        assert!(
+            props.iter().any(|p| p == "speed"),
+            "{}: no speed property: {m}",
+            path.display()
+        );
+        let bodies = m["bodies"].as_array().unwrap();
+        let (big, small): (Vec<&Value>, Vec<&Value>) = bodies
             .iter()
-            .filter(|v| v.as_f64().unwrap() > DX.powi(3))
-            .count();
-        assert_eq!(bodies, 2, "{}: {m}", path.display());
+            .partition(|b| b["volume"].as_f64().unwrap() > cell);
+        assert_eq!(big.len(), 2, "{}: {m}", path.display());
+        for b in &big {
+            assert_eq!(b["watertight"], true, "{}: {m}", path.display());
+            assert_eq!(b["winding_consistent"], true, "{}: {m}", path.display());
+        }
+        let stray: f64 = small
+            .iter()
+            .map(|b| b["volume"].as_f64().unwrap().abs())
+            .sum();
+        assert!(stray < cell, "{}: {m}", path.display());
         // The α-shape runs through the outermost particle centres, about dx/2 inside the
         // drops' surface: between 50 % and 100 % of their volume at dx = R/4 … R/2.
         let v = m["volume"].as_f64().unwrap();
