@@ -21,7 +21,8 @@
 //! compile the rerun tree a second time): under `make test` it finds everything fresh and does
 //! nothing, and under `cargo test -p sph-tests` it builds what the workspace's tests need.
 //! Cargo releases the build-directory lock before it runs tests, so the nested build does not
-//! wait on the outer one. A failed build fails the test with Cargo's output.
+//! wait on the outer one; it runs without the package variables Cargo gives a test (which build
+//! scripts track). A failed build fails the test with Cargo's output.
 //!
 //! Every client is required: a missing one is a test failure naming the set-up step that
 //! installs it (`scripts/setup`), never a skip.
@@ -38,6 +39,18 @@ pub const PACKAGES: [&str; 5] = [
     "sph-surface",
     "sph-analysis",
     "sph-viewer",
+];
+
+/// Variables Cargo sets for a running test (besides `CARGO_PKG_*` and `CARGO_BIN_EXE_*`).
+const CARGO_TEST_VARS: [&str; 8] = [
+    "CARGO_MANIFEST_DIR",
+    "CARGO_MANIFEST_PATH",
+    "CARGO_MANIFEST_LINKS",
+    "CARGO_CRATE_NAME",
+    "CARGO_BIN_NAME",
+    "CARGO_PRIMARY_PACKAGE",
+    "CARGO_TARGET_TMPDIR",
+    "OUT_DIR",
 ];
 
 /// The workspace root (the parent of this crate).
@@ -81,9 +94,24 @@ fn build_binaries() -> Result<PathBuf, String> {
         .arg("--manifest-path")
         .arg(workspace_root().join("Cargo.toml"))
         .env("CARGO_TARGET_DIR", target);
+    // Cargo gives a running test its package's variables (CARGO_PKG_NAME, CARGO_MANIFEST_DIR,
+    // …). Build scripts such as ring's track some of them (`rerun-if-env-changed`), and Cargo
+    // fingerprints those from its own environment: inherited, they would make the nested build
+    // recompile ring and the rerun crates above it, and the next plain build recompile them back.
+    for (key, _) in std::env::vars_os() {
+        let key = key.to_string_lossy();
+        if CARGO_TEST_VARS.contains(&key.as_ref())
+            || key.starts_with("CARGO_PKG_")
+            || key.starts_with("CARGO_BIN_EXE_")
+        {
+            cmd.env_remove(key.as_ref());
+        }
+    }
     let out = cmd
         .output()
         .map_err(|e| format!("cannot run {}: {e}", env!("CARGO")))?;
+    // Shown with the test's output (on failure, or with --nocapture).
+    eprint!("{}", String::from_utf8_lossy(&out.stderr));
     if !out.status.success() {
         return Err(format!(
             "`cargo test --workspace --no-run` (building the suite's binaries) failed ({}):\n{}",
