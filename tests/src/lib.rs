@@ -228,3 +228,28 @@ pub fn mpirun(ranks: usize, program: &Path) -> Command {
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1");
     cmd
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    #[should_panic(expected = "cannot start")]
+    fn a_missing_client_fails_instead_of_skipping() {
+        run(
+            "a client that is not installed",
+            &mut Command::new("/nonexistent/sph-tests-client"),
+            Duration::from_secs(5),
+        );
+    }
+
+    #[test]
+    #[should_panic(expected = "did not end within")]
+    fn a_hanging_command_fails_at_its_limit() {
+        run(
+            "sleep",
+            Command::new("sleep").arg("30"),
+            Duration::from_millis(200),
+        );
+    }
+}
