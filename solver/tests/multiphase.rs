@@ -116,3 +116,39 @@ fn contact_angle_120_degrees() {
     let case = sample("contact-angle-2d", Some(0.02)).unwrap();
     assert_passed(&contact_angle(&case, 120.0).unwrap());
 }
+
+/// CI size dx = 0.05 (H_l/dx = 10). First the measurements are shown to see what they must:
+/// both fluids raised by 0.3 dx move the measured interface by 0.3 dx, and a particle pushed
+/// 0.4 dx into the floor counts as a penetration; then the tank runs to t = 3 s.
+#[test]
+fn two_phase_hydrostatic_interface_and_walls() {
+    use sph_solver::validation::multiphase::{
+        interface_height, two_phase_hydrostatic, wall_penetrations,
+    };
+    let case = sample("two-phase-hydrostatic-2d", Some(0.05)).unwrap();
+    let (lo, hi) = ([0.0, 0.0], [1.0, 1.0]);
+    let mut sim = simulation_from_case::<2, Wendland>(&case, None).unwrap();
+    sim.initialize().unwrap();
+    let y0 = interface_height(&sim, lo, hi, case.dx);
+    assert!((y0 - 0.5).abs() < 0.02 * case.dx, "initial interface {y0}");
+    assert_eq!(wall_penetrations(&sim, lo, hi, 0.25 * case.dx), 0);
+    let fluid: Vec<usize> = (0..sim.parts.n_real)
+        .filter(|&i| sim.phases.get(sim.parts.phase[i]).is_fluid())
+        .collect();
+    for &i in &fluid {
+        sim.parts.pos[i][1] += 0.3 * case.dx;
+    }
+    let y1 = interface_height(&sim, lo, hi, case.dx);
+    assert!(
+        ((y1 - y0) / case.dx - 0.3).abs() < 0.05,
+        "shift seen as {} dx",
+        (y1 - y0) / case.dx
+    );
+    let bottom = *fluid
+        .iter()
+        .min_by(|&&a, &&b| sim.parts.pos[a][1].total_cmp(&sim.parts.pos[b][1]))
+        .unwrap();
+    sim.parts.pos[bottom][1] = -0.4 * case.dx;
+    assert_eq!(wall_penetrations(&sim, lo, hi, 0.25 * case.dx), 1);
+    assert_passed(&two_phase_hydrostatic(&case).unwrap());
+}

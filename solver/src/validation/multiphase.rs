@@ -649,3 +649,160 @@ pub fn contact_angle(case: &Case, angle: Real) -> Result<Measurement, Validation
         }),
     })
 }
+
+/// The fluid box of the first `[[wall]]` of the case (a box container), as (min, max).
+fn tank_box(case: &Case) -> Option<([Real; 2], [Real; 2])> {
+    use crate::case::geometry::Shape;
+    case.walls.first().and_then(|w| match &w.shape {
+        Shape::Box { min, max } if min.len() == 2 => Some(([min[0], min[1]], [max[0], max[1]])),
+        _ => None,
+    })
+}
+
+/// Mean height of the flat liquid–gas interface of a tank (2D): on vertical lines one dx apart
+/// and more than a kernel cut-off from the side walls (`lo`, `hi`: the tank's fluid box), the
+/// first colour-½ crossing going up from the bottom (sampled every dx/8, linear interpolation
+/// between the bracketing samples), averaged over the lines.
+pub fn interface_height(sim: &Sim<2>, lo: [Real; 2], hi: [Real; 2], dx: Real) -> Real {
+    let rc = Kernel::<2>::cutoff(&sim.kernel);
+    let step = dx / 8.0;
+    let (mut sum, mut n) = (0.0, 0usize);
+    let mut x = lo[0] + 0.5 * dx;
+    while x < hi[0] {
+        if x - lo[0] > rc && hi[0] - x > rc {
+            let mut prev = (lo[1], colour_at(sim, &[x, lo[1]]));
+            let mut y = lo[1] + step;
+            let mut found = hi[1];
+            while y <= hi[1] {
+                let v = colour_at(sim, &[x, y]);
+                if prev.1 >= 0.5 && v < 0.5 {
+                    found = prev.0 + (prev.1 - 0.5) / (prev.1 - v) * (y - prev.0);
+                    break;
+                }
+                prev = (y, v);
+                y += step;
+            }
+            sum += found;
+            n += 1;
+        }
+        x += dx;
+    }
+    sum / n.max(1) as Real
+}
+
+/// Fluid particles that have entered the wall: a coordinate more than `tol` outside the tank's
+/// fluid box (`lo`, `hi`; the first wall layer sits dx/2 outside it).
+pub fn wall_penetrations(sim: &Sim<2>, lo: [Real; 2], hi: [Real; 2], tol: Real) -> usize {
+    (0..sim.parts.n_real)
+        .filter(|&i| {
+            let x = sim.parts.pos[i];
+            sim.phases.get(sim.parts.phase[i]).is_fluid()
+                && (0..2).any(|d| x[d] < lo[d] - tol || x[d] > hi[d] + tol)
+        })
+        .count()
+}
+
+/// Two-phase hydrostatic tank (2D): liquid below gas in a closed box of wall particles, gravity
+/// ramped in. Checks the drift of the colour-½ interface height ([`interface_height`]) from t = 0
+/// to the end (bar 0.1 dx) and the largest number of fluid particles found inside the walls
+/// (more than dx/4 outside the fluid box, i.e. past the midpoint to the first wall layer) at any
+/// step (bar 0). Reports max |p − p_i − ρ_l g (y_i − y)| / (ρ_l g y_i) in the liquid below its top
+/// two layers (p_i: the mean pressure of the liquid layer at the interface plus ρ_l g dx/2).
+pub fn two_phase_hydrostatic(case: &Case) -> Result<Measurement, ValidationError> {
+    let t0 = Instant::now();
+    let mut sim = start::<2>(case)?;
+    let (lo, hi) = tank_box(case).ok_or_else(|| {
+        ValidationError::Case(case.invalid("wall", "the tank case needs a box wall"))
+    })?;
+    let dx = case.dx;
+    let y0 = interface_height(&sim, lo, hi, dx);
+    let mut history = vec![(0.0, 0.0)];
+    let mut penetrated = wall_penetrations(&sim, lo, hi, 0.25 * dx);
+    let every = ((case.time.end_time / 30.0) / sim.next_time_step().0).ceil() as u64;
+    advance(&mut sim, case, case.time.end_time, |s| {
+        penetrated = penetrated.max(wall_penetrations(s, lo, hi, 0.25 * dx));
+        if s.step % every.max(1) == 0 {
+            history.push((s.time, (interface_height(s, lo, hi, dx) - y0) / dx));
+        }
+    })?;
+    let y_end = interface_height(&sim, lo, hi, dx);
+    history.push((sim.time, (y_end - y0) / dx));
+    let g = norm(&sim.physics.body_acceleration);
+    let rho_l = case
+        .phases
+        .iter()
+        .find(|p| p.kind == crate::case::FluidKind::Liquid)
+        .map_or(Real::NAN, |p| p.rest_density);
+    let liquid_ids: Vec<usize> = (0..sim.parts.n_real).filter(|&i| liquid(&sim, i)).collect();
+    let top = liquid_ids
+        .iter()
+        .map(|&i| sim.parts.pos[i][1])
+        .fold(Real::MIN, Real::max);
+    let layer: Vec<usize> = liquid_ids
+        .iter()
+        .copied()
+        .filter(|&i| sim.parts.pos[i][1] > top - 0.5 * dx)
+        .collect();
+    let p_top = layer.iter().map(|&i| sim.parts.p[i]).sum::<Real>() / layer.len().max(1) as Real;
+    let p_i = p_top - 0.5 * dx * rho_l * g;
+    let scale = rho_l * g * (y_end - lo[1]);
+    let mut p_err: Real = 0.0;
+    let mut points = Vec::new();
+    for &i in &liquid_ids {
+        let depth = y_end - sim.parts.pos[i][1];
+        points.push((depth, sim.parts.p[i] - p_i));
+        if depth > 2.0 * dx {
+            p_err = p_err.max((sim.parts.p[i] - p_i - rho_l * g * depth).abs() / scale);
+        }
+    }
+    Ok(Measurement {
+        case: case.name.clone(),
+        checks: vec![
+            Check {
+                quantity: format!(
+                    "|y_i(t) − y_i(0)| of the colour-½ interface at t = {:.2} (y_i(0) = {y0:.4}; \
+                     info: max |p − p_i − ρ_l g depth| / (ρ_l g H) below the top two liquid \
+                     layers = {:.2} %)",
+                    sim.time,
+                    100.0 * p_err
+                ),
+                reference: "interface at rest".into(),
+                bar: 0.1,
+                measured: (y_end - y0).abs() / dx,
+                unit: Unit::Dx,
+            },
+            Check {
+                quantity: "max number of fluid particles more than dx/4 outside the fluid box \
+                           (inside the walls) over all steps"
+                    .into(),
+                reference: "no wall penetration".into(),
+                bar: 0.0,
+                measured: penetrated as Real,
+                unit: Unit::Relative,
+            },
+        ],
+        resolution: format!(
+            "dx = {dx:e} m, H_l/dx = {:.0}, {} fluid particles",
+            (y0 - lo[1]) / dx,
+            sim.fluid_count()
+        ),
+        wall_seconds: t0.elapsed().as_secs_f64(),
+        plot: Some(Plot {
+            title: format!("{}: interface drift over time", case.name),
+            x_label: "time (s)".into(),
+            y_label: "(y_i(t) − y_i(0)) / dx".into(),
+            series: vec![
+                Series {
+                    label: "colour-½ interface".into(),
+                    points: history,
+                    markers: true,
+                },
+                Series {
+                    label: "bar ± 0.1 dx".into(),
+                    points: vec![(0.0, 0.1), (case.time.end_time, 0.1)],
+                    markers: false,
+                },
+            ],
+        }),
+    })
+}

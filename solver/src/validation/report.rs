@@ -3,6 +3,7 @@
 use super::cases::{conservation, dambreak, hydrostatic, poiseuille, switches, taylor_green};
 use super::multiphase::{
     channel_inlet_outlet, contact_angle, oscillating_droplet, square_droplet, static_droplet,
+    two_phase_hydrostatic,
 };
 use super::{plot, sample, Measurement};
 use anyhow::Context;
@@ -57,6 +58,10 @@ pub fn run_all(out: &Path, quick: bool) -> anyhow::Result<()> {
         }
         push(contact_angle(&case, angle)?);
     }
+    push(two_phase_hydrostatic(&sample(
+        "two-phase-hydrostatic-2d",
+        dx(0.02, 0.05),
+    )?)?);
     push(channel_inlet_outlet(&sample(
         "channel-inlet-outlet-2d",
         dx(0.005, 0.005),
