@@ -1,7 +1,8 @@
 //! Validation cases of the multiphase physics (issue 4 §6): static droplet (Laplace jump,
 //! spurious currents), square droplet relaxing to a circle, oscillating droplet (Lamb's mode-2
-//! period), drop on a wall relaxing to its static contact angle, and the permeable channel
-//! (mass balance, outlet profile).
+//! period), drop on a wall relaxing to its static contact angle, the permeable channel
+//! (mass balance, outlet profile), and the two-phase hydrostatic tank at density ratio 770
+//! (interface drift, wall penetration).
 
 use super::cases::ValidationError;
 use super::{Check, Measurement, Plot, Series, Unit};
@@ -706,8 +707,8 @@ pub fn wall_penetrations(sim: &Sim<2>, lo: [Real; 2], hi: [Real; 2], tol: Real) 
 /// ramped in. Checks the drift of the colour-½ interface height ([`interface_height`]) from t = 0
 /// to the end (bar 0.1 dx) and the largest number of fluid particles found inside the walls
 /// (more than dx/4 outside the fluid box, i.e. past the midpoint to the first wall layer) at any
-/// step (bar 0). Reports max |p − p_i − ρ_l g (y_i − y)| / (ρ_l g y_i) in the liquid below its top
-/// two layers (p_i: the mean pressure of the liquid layer at the interface plus ρ_l g dx/2).
+/// step (bar 0). Reports, as information, the slope of a least-squares line p(depth) through
+/// the liquid below its top two layers against ρ_l g and the rms scatter about it.
 pub fn two_phase_hydrostatic(case: &Case) -> Result<Measurement, ValidationError> {
     let t0 = Instant::now();
     let mut sim = start::<2>(case)?;
@@ -733,38 +734,40 @@ pub fn two_phase_hydrostatic(case: &Case) -> Result<Measurement, ValidationError
         .iter()
         .find(|p| p.kind == crate::case::FluidKind::Liquid)
         .map_or(Real::NAN, |p| p.rest_density);
-    let liquid_ids: Vec<usize> = (0..sim.parts.n_real).filter(|&i| liquid(&sim, i)).collect();
-    let top = liquid_ids
-        .iter()
-        .map(|&i| sim.parts.pos[i][1])
-        .fold(Real::MIN, Real::max);
-    let layer: Vec<usize> = liquid_ids
-        .iter()
-        .copied()
-        .filter(|&i| sim.parts.pos[i][1] > top - 0.5 * dx)
+    // Least-squares line p = p_i + k (y_i − y) through the liquid below its top two layers:
+    // the slope k against ρ_l g and the rms scatter about the line (relative to ρ_l g H).
+    let below: Vec<(Real, Real)> = (0..sim.parts.n_real)
+        .filter(|&i| liquid(&sim, i) && y_end - sim.parts.pos[i][1] > 2.0 * dx)
+        .map(|i| (y_end - sim.parts.pos[i][1], sim.parts.p[i]))
         .collect();
-    let p_top = layer.iter().map(|&i| sim.parts.p[i]).sum::<Real>() / layer.len().max(1) as Real;
-    let p_i = p_top - 0.5 * dx * rho_l * g;
+    let n = below.len().max(1) as Real;
+    let (md, mp) = below
+        .iter()
+        .fold((0.0, 0.0), |a, &(d, p)| (a.0 + d / n, a.1 + p / n));
+    let (sdp, sdd) = below.iter().fold((0.0, 0.0), |a, &(d, p)| {
+        (a.0 + (d - md) * (p - mp), a.1 + (d - md) * (d - md))
+    });
+    let slope = sdp / sdd;
     let scale = rho_l * g * (y_end - lo[1]);
-    let mut p_err: Real = 0.0;
-    let mut points = Vec::new();
-    for &i in &liquid_ids {
-        let depth = y_end - sim.parts.pos[i][1];
-        points.push((depth, sim.parts.p[i] - p_i));
-        if depth > 2.0 * dx {
-            p_err = p_err.max((sim.parts.p[i] - p_i - rho_l * g * depth).abs() / scale);
-        }
-    }
+    let rms = (below
+        .iter()
+        .map(|&(d, p)| (p - mp - slope * (d - md)).powi(2))
+        .sum::<Real>()
+        / n)
+        .sqrt()
+        / scale;
+    let slope_err = slope / (rho_l * g) - 1.0;
     Ok(Measurement {
         case: case.name.clone(),
         checks: vec![
             Check {
                 quantity: format!(
                     "|y_i(t) − y_i(0)| of the colour-½ interface at t = {:.2} (y_i(0) = {y0:.4}; \
-                     info: max |p − p_i − ρ_l g depth| / (ρ_l g H) below the top two liquid \
-                     layers = {:.2} %)",
+                     info: below the top two liquid layers dp/d(depth) = ρ_l g (1 {:+.2} %), \
+                     rms scatter about that line {:.2} % of ρ_l g H)",
                     sim.time,
-                    100.0 * p_err
+                    100.0 * slope_err,
+                    100.0 * rms
                 ),
                 reference: "interface at rest".into(),
                 bar: 0.1,
