@@ -404,10 +404,24 @@ pub(crate) fn halo<const D: usize, R>(
 /// `b.halo_idx` (grouped by neighbour), `b.recv` receives those of the remote ghosts.
 /// Returns the seconds spent.
 fn exchange_records(world: &SimpleCommunicator, b: &mut Buffers, rec: usize) -> f64 {
+    exchange_records_around(world, b, rec, true, || {})
+}
+
+/// [`exchange_records`] with `between` running once the messages are posted — after they have
+/// arrived when `wait_first`, while they fly otherwise. Returns the seconds in MPI, without
+/// `between`'s.
+fn exchange_records_around(
+    world: &SimpleCommunicator,
+    b: &mut Buffers,
+    rec: usize,
+    wait_first: bool,
+    between: impl FnOnce(),
+) -> f64 {
     let t0 = Instant::now();
     let total: Count = b.halo_recv.iter().sum();
     b.recv.clear();
     b.recv.resize(total as usize * rec, 0.0);
+    let mut seconds = 0.0;
     let (send, recv) = (&b.send, &mut b.recv);
     mpi::request::scope(|scope| {
         let mut requests = Vec::with_capacity(2 * b.neighbours.len());
@@ -431,11 +445,20 @@ fn exchange_records(world: &SimpleCommunicator, b: &mut Buffers, rec: usize) -> 
             ));
             at += n;
         }
+        if wait_first {
+            for q in requests.drain(..) {
+                q.wait();
+            }
+        }
+        seconds += t0.elapsed().as_secs_f64();
+        between();
+        let t0 = Instant::now();
         for q in requests {
             q.wait();
         }
+        seconds += t0.elapsed().as_secs_f64();
     });
-    t0.elapsed().as_secs_f64()
+    seconds
 }
 
 const FIELD_REC: usize = 3;
@@ -485,49 +508,10 @@ pub(crate) fn refresh_overlapped<const D: usize>(
     overlap: bool,
     interior: impl FnOnce(&mut Particles<D>),
 ) -> f64 {
-    let rec = FIELD_REC + D;
     pack_fields(parts, b);
-    let t0 = Instant::now();
-    let total: Count = b.halo_recv.iter().sum();
-    b.recv.clear();
-    b.recv.resize(total as usize * rec, 0.0);
-    let mut seconds = 0.0;
-    let (send, recv) = (&b.send, &mut b.recv);
-    mpi::request::scope(|scope| {
-        let mut requests = Vec::with_capacity(2 * b.neighbours.len());
-        let mut rest = &mut recv[..];
-        for (&r, &c) in b.neighbours.iter().zip(&b.halo_recv) {
-            let (mine, tail) = rest.split_at_mut(c as usize * rec);
-            rest = tail;
-            requests.push(
-                world
-                    .process_at_rank(r as i32)
-                    .immediate_receive_into_with_tag(scope, mine, REFRESH_TAG),
-            );
-        }
-        let mut at = 0;
-        for (&r, &c) in b.neighbours.iter().zip(&b.halo_send) {
-            let n = c as usize * rec;
-            requests.push(world.process_at_rank(r as i32).immediate_send_with_tag(
-                scope,
-                &send[at..at + n],
-                REFRESH_TAG,
-            ));
-            at += n;
-        }
-        if !overlap {
-            for q in requests.drain(..) {
-                q.wait();
-            }
-        }
-        seconds += t0.elapsed().as_secs_f64();
+    let seconds = exchange_records_around(world, b, FIELD_REC + D, !overlap, || {
         parts.update_ghosts();
         interior(parts);
-        let t0 = Instant::now();
-        for q in requests {
-            q.wait();
-        }
-        seconds += t0.elapsed().as_secs_f64();
     });
     unpack_fields(parts, b);
     parts.update_ghosts();
