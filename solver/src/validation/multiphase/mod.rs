@@ -128,12 +128,7 @@ pub fn static_droplet<const D: usize>(case: &Case) -> Result<Measurement, Valida
                 unit: Unit::Relative,
             },
         ],
-        resolution: format!(
-            "dx = {:e}, R/dx = {:.1}, {} fluid particles",
-            case.dx,
-            radius / case.dx,
-            sim.fluid_count()
-        ),
+        resolution: drop_resolution(case, radius, &sim),
         wall_seconds: t0.elapsed().as_secs_f64(),
         plot: Some(Plot {
             title: format!("{}: spurious currents", case.name),
@@ -149,6 +144,16 @@ pub fn static_droplet<const D: usize>(case: &Case) -> Result<Measurement, Valida
 }
 
 /// The radius of the first circle/sphere fluid region of the case.
+/// The resolution column of a drop case: dx, drop radius in dx, fluid particle count.
+fn drop_resolution<const D: usize>(case: &Case, radius: Real, sim: &Sim<D>) -> String {
+    format!(
+        "dx = {:e}, R/dx = {:.1}, {} fluid particles",
+        case.dx,
+        radius / case.dx,
+        sim.fluid_count()
+    )
+}
+
 fn drop_radius(case: &Case) -> Real {
     use crate::case::geometry::Shape;
     case.fluids
@@ -365,12 +370,7 @@ pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, Valida
             measured: (measured - period).abs() / period,
             unit: Unit::Percent,
         }],
-        resolution: format!(
-            "dx = {:e}, R/dx = {:.1}, {} fluid particles",
-            case.dx,
-            radius / case.dx,
-            sim.fluid_count()
-        ),
+        resolution: drop_resolution(case, radius, &sim),
         wall_seconds: t0.elapsed().as_secs_f64(),
         plot: Some(Plot {
             title: format!("{}: (I_xx − I_yy) over time", case.name),
@@ -627,12 +627,7 @@ pub fn contact_angle(case: &Case, angle: Real) -> Result<Measurement, Validation
             measured: (measured - angle).abs() / 5.0,
             unit: Unit::Relative,
         }],
-        resolution: format!(
-            "dx = {:e}, R/dx = {:.1}, {} fluid particles",
-            case.dx,
-            drop_radius(&case) / case.dx,
-            sim.fluid_count()
-        ),
+        resolution: drop_resolution(&case, drop_radius(&case), &sim),
         wall_seconds: t0.elapsed().as_secs_f64(),
         plot: Some(Plot {
             title: format!("{name}: contact angle over time"),
