@@ -108,6 +108,10 @@ enum Command {
         /// CI-size cases instead of full resolution (a smoke run of the report).
         #[arg(long)]
         quick: bool,
+        /// Run only these cases (comma-separated report names, e.g.
+        /// static-droplet-2d,contact-angle-2d); prints their rows and writes no report.
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
     },
 }
 
@@ -275,7 +279,9 @@ fn real_main(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<()> 
                 sph_solver::bench::run_benchmarks(quick)?
             }
         }
-        Command::Validate { out, quick } => sph_solver::validation::run_all(&out, quick)?,
+        Command::Validate { out, quick, only } => {
+            sph_solver::validation::run_all(&out, quick, &only)?
+        }
     }
     Ok(())
 }

@@ -43,7 +43,32 @@
 //!    s_ij = +1 for the same phase and −1 across the interface (the other phase's normals point
 //!    the other way). The denominator makes the divergence exact for linear normal fields even
 //!    with the truncated support at the interface.
-//! 6. **Force** F_i = −κ_i g_i V_i (per particle; acceleration F_i / m_i), pointing towards the
+//! 6. **Band-averaged curvature.** κ_i is replaced by its average over the resolved particles
+//!    of its support weighted by the colour-gradient magnitude,
+//!    κ_i ← Σ_j s_ij κ_j a_j W_ij V_j / Σ_j a_j W_ij V_j (self included, a_j = |n_j| h),
+//!    i.e. the curvature of the interface, taken where the interface is, extended across the
+//!    band, as level-set and volume-of-fluid CSF codes do. Why (the defect this fixes):
+//!    the divergence of step 5 differentiates normals whose direction error on a lattice or
+//!    disordered band is O(1) in radians at any resolution, so its noise is O(1/h) while the
+//!    signal is 1/R: the noise-to-signal ratio grows like R/h. Measured on the lattice drop of
+//!    `static-droplet-2d` at t = 0 (no averaging), the per-particle spread of κ is 1.8, 3.6,
+//!    4.1 × σ/R at R/dx = 10, 20, 25; the band-edge particles (one row further in or out, small
+//!    |n|, the noisiest directions) even carry the wrong sign on average. That noise is a
+//!    force σ δκ |∇c| of random sign: it drives spurious currents that grow with R/dx and,
+//!    at R/dx = 25, disorder the interface until the drop's pressure and shape are noise
+//!    (Ca = η u_max/σ 6.0e-3 at t = 1 and 3.6e-2 at t = 3; the Laplace jump read at single
+//!    instants swinging between 0 and 1.2 σ/R; the mode-2 oscillation lost in the noise).
+//!    The weighting by |n| lets the central rows of the band, whose normals and curvature are
+//!    accurate, set the curvature of the rim rows. It only averages over ~2h along the
+//!    interface, so curvature variations on the scale of the drop (mode 2 has wavelength πR)
+//!    pass unchanged. The figures with and without it are in the docs of
+//!    `validation::multiphase` and the report; in short, at R/dx = 12.5 / 25 the 2D Laplace
+//!    error goes 3.05 % / 10.87 % → 3.18 % / 1.75 % and Ca 2.96e-3 / 6.0e-3 → 1.64e-3 / 1.17e-3.
+//!    Tried and not kept: a tangential normalization of step 5 (denominator Σ F V (r² −
+//!    (r·n̂_i)²), exact for the strip-shaped support of a band where the scalar one over-counts
+//!    the normal direction; it moves the lattice drop's force-implied jump Σ_i F_i·r̂/(2πr_i)
+//!    from 1.11 to 0.94 σ/R, but the measured pressure jumps came out worse: 7.8 % / 17.9 %).
+//! 7. **Force** F_i = −κ_i g_i V_i (per particle; acceleration F_i / m_i), pointing towards the
 //!    centre of curvature on both sides.
 //!
 //! Δt: the surface-tension limit of [`crate::physics::timestep`] is C_st √(ρ h³/(2πσ)) with ρ the
@@ -80,6 +105,10 @@ pub struct SurfaceTension<const D: usize> {
     numerator: Vec<Real>,
     denominator: Vec<Real>,
     curvature: Vec<Real>,
+    /// |n_i| of the resolved particles (the weight of step 6).
+    magnitude: Vec<Real>,
+    /// (κ, |n| h) of step 6 packed for the halo exchange.
+    packed: Vec<Vector<D>>,
 }
 
 impl<const D: usize> SurfaceTension<D> {
@@ -140,6 +169,12 @@ impl<const D: usize> SurfaceTension<D> {
         &self.normal
     }
 
+    /// The force gradients g_i of the last pass (step 1 of the module doc); the force on a
+    /// resolved particle is −κ_i g_i V_i times the lattice gradient scale.
+    pub fn force_gradients(&self) -> &[Vector<D>] {
+        &self.force_grad
+    }
+
     /// Add the surface-tension force of every owned fluid particle to `force` (a force, not yet
     /// divided by the mass). `sigma` is the number density, `rho` the density; ghosts
     /// (`n_real..`) image `ghost_source`. `exchange_normals` gets the unit normals (zero where
@@ -163,6 +198,8 @@ impl<const D: usize> SurfaceTension<D> {
     ) {
         let n = pos.len();
         self.gradients(kernel, pairs, pos, phase, sigma, rho, n);
+        self.magnitude.clear();
+        self.magnitude.resize(n, 0.0);
         let h = kernel.h();
         if self.filter_normals {
             // The filter reads the raw gradients of halo copies, whose own sums are partial.
@@ -177,6 +214,7 @@ impl<const D: usize> SurfaceTension<D> {
                 self.normal[i] = [0.0; D];
                 continue;
             }
+            self.magnitude[i] = m;
             let mut nh: Vector<D> = std::array::from_fn(|d| self.normal[i][d] / m);
             let wm = norm(&self.wall_grad[i]);
             if let (Some((c, s)), true) = (self.contact[ph], wm * h > NORMAL_THRESHOLD) {
@@ -204,8 +242,23 @@ impl<const D: usize> SurfaceTension<D> {
                 self.curvature[i] = 0.0;
                 continue;
             }
-            let kappa = D as Real * self.numerator[i] / self.denominator[i];
-            self.curvature[i] = kappa;
+            self.curvature[i] = D as Real * self.numerator[i] / self.denominator[i];
+        }
+        self.smooth_curvature(
+            kernel,
+            pairs,
+            pos,
+            phase,
+            sigma,
+            n_real,
+            ghost_source,
+            &mut exchange_normals,
+        );
+        for i in 0..n_real {
+            if self.curvature[i] == 0.0 {
+                continue;
+            }
+            let kappa = self.curvature[i];
             let scale = -kappa * gradient_scale / sigma[i];
             for d in 0..D {
                 force[i][d] += scale * self.force_grad[i][d];
@@ -334,6 +387,71 @@ impl<const D: usize> SurfaceTension<D> {
                 if a > 0.0 {
                     self.normal[i] = std::array::from_fn(|d| acc[i][d] / a * m);
                 }
+            }
+        }
+    }
+
+    /// Step 6 of the module doc: κ_i ← Σ_j s_ij κ_j a_j W_ij V_j / Σ_j a_j W_ij V_j over the
+    /// resolved particles (self included) with a_j = |n_j| h. Ghosts get their sources' raw κ
+    /// and a first; `exchange` carries (κ, a) packed in the first two components of a vector
+    /// (D ≥ 2) so the MPI halo copies get them from their owners.
+    #[allow(clippy::too_many_arguments)]
+    fn smooth_curvature<K: Kernel<D>, F: FnMut(&mut [Vector<D>])>(
+        &mut self,
+        kernel: &K,
+        pairs: &PairList,
+        pos: &[Vector<D>],
+        phase: &[u8],
+        sigma: &[Real],
+        n_real: usize,
+        ghost_source: &[u32],
+        exchange: &mut F,
+    ) {
+        let n = pos.len();
+        let h = kernel.h();
+        let packed = &mut self.packed;
+        packed.clear();
+        packed.extend((0..n).map(|i| {
+            let mut v = [0.0; D];
+            v[0] = self.curvature[i];
+            v[1] = self.magnitude[i] * h;
+            v
+        }));
+        exchange(packed);
+        for (g, &src) in ghost_source.iter().enumerate() {
+            packed[n_real + g] = packed[src as usize];
+        }
+        // κ = 0 exactly marks a particle without a curvature (unresolved, or no resolved
+        // neighbours); it neither receives nor gives.
+        let w0 = kernel.w(0.0);
+        let (num, den) = (&mut self.numerator, &mut self.denominator);
+        for i in 0..n {
+            let [k, a] = [packed[i][0], packed[i][1]];
+            let self_weight = if k != 0.0 { w0 / sigma[i] * a } else { 0.0 };
+            num[i] = self_weight * k;
+            den[i] = self_weight;
+        }
+        for &[i, j] in &pairs.fluid {
+            let (i, j) = (i as usize, j as usize);
+            let ([ki, ai], [kj, aj]) = ([packed[i][0], packed[i][1]], [packed[j][0], packed[j][1]]);
+            if ki == 0.0 || kj == 0.0 {
+                continue;
+            }
+            let s = if phase[i] == phase[j] { 1.0 } else { -1.0 };
+            let r: Vector<D> = std::array::from_fn(|d| pos[i][d] - pos[j][d]);
+            let w = kernel.w(norm(&r));
+            let wj = w / sigma[j] * aj;
+            num[i] += s * wj * kj;
+            den[i] += wj;
+            if pairs.symmetric {
+                let wi = w / sigma[i] * ai;
+                num[j] += s * wi * ki;
+                den[j] += wi;
+            }
+        }
+        for i in 0..n_real {
+            if self.curvature[i] != 0.0 {
+                self.curvature[i] = num[i] / den[i];
             }
         }
     }

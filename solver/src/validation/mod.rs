@@ -10,7 +10,7 @@ pub mod multiphase;
 mod plot;
 mod report;
 
-pub use report::run_all;
+pub use report::{case_names, run_all};
 
 use crate::case::{Case, CaseError};
 use crate::math::Real;

@@ -10,63 +10,160 @@ use anyhow::Context;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Run every validation case (`quick`: CI sizes) and write `out/README.md` and `out/<case>.png`.
-pub fn run_all(out: &Path, quick: bool) -> anyhow::Result<()> {
-    std::fs::create_dir_all(out).with_context(|| format!("create {}", out.display()))?;
-    let dx = |full: f64, ci: f64| if quick { Some(ci) } else { Some(full) };
-    let mut results: Vec<Measurement> = Vec::new();
-    let mut push = |m: Measurement| {
-        println!("{}  ({:.1} s)", m.summary(), m.wall_seconds);
-        results.push(m);
-    };
-    push(hydrostatic(&sample("hydrostatic-2d", dx(0.02, 0.05))?)?);
-    push(poiseuille(&sample("poiseuille-2d", dx(2.5e-5, 5e-5))?)?);
-    push(taylor_green(&sample("taylor-green-2d", dx(0.01, 0.02))?)?);
-    push(dambreak(&sample("dambreak-2d", dx(0.01, 0.04))?, 0.05)?);
-    push(conservation(
-        &sample("periodic-box-3d", dx(1.0 / 32.0, 1.0 / 12.0))?,
-        50,
-    )?);
-    push(switches(10)?);
-    push(static_droplet::<2>(&sample(
-        "static-droplet-2d",
-        dx(0.01, 0.02),
-    )?)?);
-    push(static_droplet::<3>(&sample(
-        "static-droplet-3d",
-        dx(0.025, 1.0 / 30.0),
-    )?)?);
-    push(square_droplet(&sample(
-        "square-droplet-2d",
-        dx(0.01, 0.02),
-    )?)?);
-    push(oscillating_droplet(
-        &sample("oscillating-droplet-2d", dx(0.01, 0.02))?,
-        0.05,
-    )?);
-    push(oscillating_droplet(
-        &sample("oscillating-droplet-ratio770-2d", dx(0.01, 0.02))?,
-        0.10,
-    )?);
-    for angle in [60.0, 90.0, 120.0] {
-        let mut case = sample("contact-angle-2d", dx(0.01, 0.02))?;
-        // At R/dx = 25 the contact line moves about half as fast as at the CI size: at t = 1.5
-        // the 60° and 120° drops are still relaxing (64.6°, 114.5°), at t = 3 they have
-        // settled (63.5°, 117.4°; 90°: 89.4°).
-        if !quick {
-            case.time.end_time = 3.0;
-        }
-        push(contact_angle(&case, angle)?);
-    }
-    push(two_phase_hydrostatic(&sample(
-        "two-phase-hydrostatic-2d",
-        dx(0.02, 0.05),
-    )?)?);
-    push(channel_inlet_outlet(&sample(
-        "channel-inlet-outlet-2d",
-        dx(0.005, 0.005),
-    )?)?);
+/// One validation case of the report: its name (`--only` selects by it) and how to run it.
+type Entry = (
+    &'static str,
+    Box<dyn Fn() -> anyhow::Result<Vec<Measurement>>>,
+);
 
+/// The cases of the report in order (`quick`: CI sizes).
+fn entries(quick: bool) -> Vec<Entry> {
+    let dx = move |full: f64, ci: f64| if quick { Some(ci) } else { Some(full) };
+    let one = |m: Measurement| Ok(vec![m]);
+    vec![
+        (
+            "hydrostatic-2d",
+            Box::new(move || one(hydrostatic(&sample("hydrostatic-2d", dx(0.02, 0.05))?)?)),
+        ),
+        (
+            "poiseuille-2d",
+            Box::new(move || one(poiseuille(&sample("poiseuille-2d", dx(2.5e-5, 5e-5))?)?)),
+        ),
+        (
+            "taylor-green-2d",
+            Box::new(move || one(taylor_green(&sample("taylor-green-2d", dx(0.01, 0.02))?)?)),
+        ),
+        (
+            "dambreak-2d",
+            Box::new(move || one(dambreak(&sample("dambreak-2d", dx(0.01, 0.04))?, 0.05)?)),
+        ),
+        (
+            "periodic-box-3d",
+            Box::new(move || {
+                one(conservation(
+                    &sample("periodic-box-3d", dx(1.0 / 32.0, 1.0 / 12.0))?,
+                    50,
+                )?)
+            }),
+        ),
+        ("switches-2d", Box::new(move || one(switches(10)?))),
+        (
+            "static-droplet-2d",
+            Box::new(move || {
+                one(static_droplet::<2>(&sample(
+                    "static-droplet-2d",
+                    dx(0.01, 0.02),
+                )?)?)
+            }),
+        ),
+        (
+            "static-droplet-3d",
+            Box::new(move || {
+                one(static_droplet::<3>(&sample(
+                    "static-droplet-3d",
+                    dx(0.025, 1.0 / 30.0),
+                )?)?)
+            }),
+        ),
+        (
+            "square-droplet-2d",
+            Box::new(move || {
+                one(square_droplet(&sample(
+                    "square-droplet-2d",
+                    dx(0.01, 0.02),
+                )?)?)
+            }),
+        ),
+        (
+            "oscillating-droplet-2d",
+            Box::new(move || {
+                one(oscillating_droplet(
+                    &sample("oscillating-droplet-2d", dx(0.01, 0.02))?,
+                    0.05,
+                )?)
+            }),
+        ),
+        (
+            "oscillating-droplet-ratio770-2d",
+            Box::new(move || {
+                one(oscillating_droplet(
+                    &sample("oscillating-droplet-ratio770-2d", dx(0.01, 0.02))?,
+                    0.10,
+                )?)
+            }),
+        ),
+        (
+            "contact-angle-2d",
+            Box::new(move || {
+                let mut out = Vec::new();
+                for angle in [60.0, 90.0, 120.0] {
+                    let mut case = sample("contact-angle-2d", dx(0.01, 0.02))?;
+                    // At R/dx = 25 the contact line moves about half as fast as at the CI size:
+                    // at t = 1.5 the 60° and 120° drops are still relaxing (64.6°, 114.5°), at
+                    // t = 3 they have settled (63.5°, 117.4°; 90°: 89.4°).
+                    if !quick {
+                        case.time.end_time = 3.0;
+                    }
+                    out.push(contact_angle(&case, angle)?);
+                }
+                Ok(out)
+            }),
+        ),
+        (
+            "two-phase-hydrostatic-2d",
+            Box::new(move || {
+                one(two_phase_hydrostatic(&sample(
+                    "two-phase-hydrostatic-2d",
+                    dx(0.02, 0.05),
+                )?)?)
+            }),
+        ),
+        (
+            "channel-inlet-outlet-2d",
+            Box::new(move || {
+                one(channel_inlet_outlet(&sample(
+                    "channel-inlet-outlet-2d",
+                    dx(0.005, 0.005),
+                )?)?)
+            }),
+        ),
+    ]
+}
+
+/// The names `--only` accepts, in report order.
+pub fn case_names() -> Vec<&'static str> {
+    entries(true).into_iter().map(|(name, _)| name).collect()
+}
+
+/// Run every validation case (`quick`: CI sizes) and write `out/README.md` and `out/<case>.png`.
+/// With `only` non-empty just the named cases run, their rows are printed and nothing is
+/// written, so a partial run never replaces the full report.
+pub fn run_all(out: &Path, quick: bool, only: &[String]) -> anyhow::Result<()> {
+    let all = entries(quick);
+    let unknown: Vec<&String> = only
+        .iter()
+        .filter(|n| !all.iter().any(|(name, _)| name == n))
+        .collect();
+    if !unknown.is_empty() {
+        anyhow::bail!(
+            "unknown validation case(s) {unknown:?}; the cases are: {}",
+            case_names().join(", ")
+        );
+    }
+    let mut results: Vec<Measurement> = Vec::new();
+    for (name, run) in &all {
+        if !only.is_empty() && !only.iter().any(|n| n == name) {
+            continue;
+        }
+        for m in run().with_context(|| format!("validation case {name}"))? {
+            println!("{}  ({:.1} s)", m.summary(), m.wall_seconds);
+            results.push(m);
+        }
+    }
+    if !only.is_empty() {
+        return failures(&results);
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("create {}", out.display()))?;
     let mut md = String::new();
     writeln!(md, "# Solver validation report\n")?;
     writeln!(
@@ -110,6 +207,10 @@ pub fn run_all(out: &Path, quick: bool) -> anyhow::Result<()> {
     let tmp = out.join(".README.md.tmp");
     std::fs::write(&tmp, md).with_context(|| format!("write {}", tmp.display()))?;
     std::fs::rename(&tmp, out.join("README.md")).context("rename the report into place")?;
+    failures(&results)
+}
+
+fn failures(results: &[Measurement]) -> anyhow::Result<()> {
     let failed: Vec<String> = results
         .iter()
         .filter(|m| !m.passed())
@@ -119,5 +220,32 @@ pub fn run_all(out: &Path, quick: bool) -> anyhow::Result<()> {
         Ok(())
     } else {
         anyhow::bail!("validation cases failed their bars: {}", failed.join(", "))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An unknown `--only` name is refused before anything runs, with the valid names.
+    #[test]
+    fn only_refuses_an_unknown_case() {
+        let dir = std::env::temp_dir().join("sph-validate-only-never-written");
+        let err = run_all(&dir, true, &["static-droplet-4d".into()]).unwrap_err();
+        let msg = format!("{err}");
+        assert!(
+            msg.contains("static-droplet-4d") && msg.contains("contact-angle-2d"),
+            "{msg}"
+        );
+        assert!(!dir.exists());
+    }
+
+    #[test]
+    fn every_case_has_a_distinct_name() {
+        let mut names = case_names();
+        let n = names.len();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), n);
     }
 }

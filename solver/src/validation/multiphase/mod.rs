@@ -15,7 +15,9 @@ use std::f64::consts::PI;
 use std::time::Instant;
 
 mod hydrostatic;
+mod oscillation;
 pub use hydrostatic::{interface_height, two_phase_hydrostatic, wall_penetrations};
+pub use oscillation::{fit_damped_oscillation, oscillating_droplet, DampedFit};
 
 type Sim<const D: usize> = Simulation<D, Wendland>;
 
@@ -88,6 +90,15 @@ fn max_fluid_speed<const D: usize>(sim: &Sim<D>) -> Real {
 /// Static droplet: the mean pressure inside (r < R − 3h) minus outside (r > R + 3h) against
 /// σ (D − 1)/R (bar 5 % in 2D, 10 % in 3D), and the largest speed after the run as
 /// Ca = η u_max / σ (goal 1e-3).
+///
+/// The jump is read at one instant, the end of the run, which needs a settled pressure field.
+/// Measured while diagnosing the resolution defect of the surface tension (2D, model of
+/// before the band-averaged curvature): read every 0.05, Δp/(σ/R) rises from 0.4 to 1.14 over
+/// t = 0.25–3 at R/dx = 10 and swings between 0 and 1.2 at R/dx = 25, so the old 3.05 % at
+/// R/dx = 12.5 was one point of a transient and the 10.87 % at R/dx = 25 a point of noise.
+/// With the band-averaged curvature the swings at R/dx = 25 stay within ±10 % after t ≈ 1;
+/// at R/dx = 12.5 a slow (period ≈ 4) ±15 % swing of the jump remains (seen in a run to t = 4
+/// with the tangential variant of the curvature that was not kept).
 pub fn static_droplet<const D: usize>(case: &Case) -> Result<Measurement, ValidationError> {
     let t0 = Instant::now();
     let mut sim = start::<D>(case)?;
@@ -143,7 +154,6 @@ pub fn static_droplet<const D: usize>(case: &Case) -> Result<Measurement, Valida
     })
 }
 
-/// The radius of the first circle/sphere fluid region of the case.
 /// The resolution column of a drop case: dx, drop radius in dx, fluid particle count.
 fn drop_resolution<const D: usize>(case: &Case, radius: Real, sim: &Sim<D>) -> String {
     format!(
@@ -154,6 +164,7 @@ fn drop_resolution<const D: usize>(case: &Case, radius: Real, sim: &Sim<D>) -> S
     )
 }
 
+/// The radius of the first circle/sphere fluid region of the case.
 fn drop_radius(case: &Case) -> Real {
     use crate::case::geometry::Shape;
     case.fluids
@@ -315,89 +326,6 @@ fn square_side(case: &Case) -> Real {
             _ => None,
         })
         .unwrap_or(Real::NAN)
-}
-
-/// Oscillating droplet (2D, mode 2), started by a planar strain velocity: the period of
-/// I_xx − I_yy of the liquid (mean of the intervals between its zero crossings) against Lamb's
-/// ω² = 6σ / ((ρ_l + ρ_g) R³). `bar`: 5 % at density ratio 1, 10 % at 770.
-pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, ValidationError> {
-    let t0 = Instant::now();
-    let mut sim = start::<2>(case)?;
-    let sigma = surface_tension_of(case);
-    let radius = drop_radius(case);
-    let rho_sum: Real = case.phases.iter().map(|p| p.rest_density).sum();
-    let omega = (6.0 * sigma / (rho_sum * radius.powi(3))).sqrt();
-    let period = 2.0 * PI / omega;
-    let mut curve = Vec::new();
-    let mut crossings = Vec::new();
-    let mut prev: Option<(Real, Real)> = None;
-    advance(&mut sim, case, case.time.end_time, |s| {
-        let c = liquid_centre(s);
-        let (mut ixx, mut iyy) = (0.0, 0.0);
-        for i in 0..s.parts.n_real {
-            if liquid(s, i) {
-                let o = offset(s, &s.parts.pos[i], &c);
-                ixx += s.parts.mass[i] * o[0] * o[0];
-                iyy += s.parts.mass[i] * o[1] * o[1];
-            }
-        }
-        let q = ixx - iyy;
-        if let Some((tp, qp)) = prev {
-            if (qp < 0.0) != (q < 0.0) {
-                crossings.push(tp + qp / (qp - q) * (s.time - tp));
-            }
-        }
-        prev = Some((s.time, q));
-        if s.step % 10 == 0 {
-            curve.push((s.time, q));
-        }
-    })?;
-    let measured = if crossings.len() >= 3 {
-        2.0 * (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as Real
-    } else {
-        Real::INFINITY
-    };
-    let scale = curve.iter().map(|p| p.1.abs()).fold(0.0, Real::max);
-    Ok(Measurement {
-        case: case.name.clone(),
-        checks: vec![Check {
-            quantity: format!(
-                "|T − T_Lamb| / T_Lamb, T = {measured:.4} from {} zero crossings of I_xx − I_yy",
-                crossings.len()
-            ),
-            reference: format!("Lamb mode 2: T = 2π/ω = {period:.4}"),
-            bar,
-            measured: (measured - period).abs() / period,
-            unit: Unit::Percent,
-        }],
-        resolution: drop_resolution(case, radius, &sim),
-        wall_seconds: t0.elapsed().as_secs_f64(),
-        plot: Some(Plot {
-            title: format!("{}: (I_xx − I_yy) over time", case.name),
-            x_label: "t / T_Lamb".into(),
-            y_label: "(I_xx − I_yy) / max".into(),
-            series: vec![
-                Series {
-                    label: "simulation".into(),
-                    points: curve
-                        .iter()
-                        .map(|&(t, q)| (t / period, q / scale))
-                        .collect(),
-                    markers: false,
-                },
-                Series {
-                    label: "cos(ωt) envelope-free reference".into(),
-                    points: (0..=200)
-                        .map(|k| {
-                            let t = case.time.end_time * k as Real / 200.0;
-                            (t / period, (omega * t).cos())
-                        })
-                        .collect(),
-                    markers: false,
-                },
-            ],
-        }),
-    })
 }
 
 /// Channel with a permeable inlet and outlet: the L2 error of u(y) of the particles in the last

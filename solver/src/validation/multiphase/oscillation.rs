@@ -1,0 +1,249 @@
+//! The oscillating droplet (2D, mode 2) and the period measurement it needs.
+//!
+//! The period is fitted, not read off zero crossings: the signal q(t) = I_xx − I_yy of a drop
+//! started by a strain velocity carries, besides the damped mode 2, a slow drift of its mean
+//! (the lattice drop relaxing towards a round one) and higher-mode wiggles from the vortex sheet
+//! the start leaves at the interface. Zero crossings of such a signal are shifted by the drift
+//! and doubled by the wiggles: the same run measured at R/dx = 12.5 gave a half-period of
+//! 0.38–0.52 T_Lamb between consecutive crossings. A least-squares fit of
+//! q(t) ≈ e^{−βt} (A cos ωt + B sin ωt) + C₀ + C₁ t over the whole run uses every sample and is
+//! insensitive to both.
+//!
+//! Figures (fit, t ≤ 1.5, ratio 1): the CSF of before the band-averaged curvature of
+//! [`crate::physics::surface_tension`] gives 5.0 % at R/dx = 12.5 (rms residual of the fit
+//! 38 %: the signal is mostly noise); at R/dx = 25 its signal is no oscillation at all (the
+//! zero-crossing reading was 35.9 %). With the band average: 1.8 % at R/dx = 12.5 (residual
+//! 23 %) and 10.4 % at R/dx = 25 (residual 50 %), which still misses the 5 % bar: at this
+//! case's low viscosity (ν = 0.005) the remaining spurious velocities, u ≈ Ca σ/η, are of the
+//! order of the oscillation's own (a R = 0.25).
+
+use super::{advance, ValidationError};
+use super::{
+    drop_radius, drop_resolution, liquid, liquid_centre, offset, start, surface_tension_of,
+};
+use crate::case::Case;
+use crate::math::Real;
+use crate::validation::{Check, Measurement, Plot, Series, Unit};
+use std::f64::consts::PI;
+use std::time::Instant;
+
+/// A damped oscillation fitted to a signal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DampedFit {
+    pub omega: Real,
+    pub damping: Real,
+    /// √(A² + B²) of the fit.
+    pub amplitude: Real,
+    /// rms residual of the fit over the rms of the signal about its mean.
+    pub residual: Real,
+}
+
+/// Least squares of e^{−βt}(A cos ωt + B sin ωt) + C₀ + C₁ t for fixed (ω, β): the squared
+/// residual and (A, B).
+fn linear_fit(samples: &[(Real, Real)], omega: Real, beta: Real) -> (Real, Real, Real) {
+    const N: usize = 4;
+    let mut m = [[0.0; N]; N];
+    let mut rhs = [0.0; N];
+    let basis = |t: Real| {
+        let e = (-beta * t).exp();
+        [e * (omega * t).cos(), e * (omega * t).sin(), 1.0, t]
+    };
+    for &(t, q) in samples {
+        let b = basis(t);
+        for i in 0..N {
+            for j in 0..N {
+                m[i][j] += b[i] * b[j];
+            }
+            rhs[i] += b[i] * q;
+        }
+    }
+    // Gaussian elimination with partial pivoting (4 × 4).
+    let mut x = rhs;
+    for c in 0..N {
+        let p = (c..N)
+            .max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs()))
+            .unwrap_or(c);
+        m.swap(c, p);
+        x.swap(c, p);
+        if m[c][c].abs() < 1e-300 {
+            return (Real::INFINITY, 0.0, 0.0);
+        }
+        for r in c + 1..N {
+            let f = m[r][c] / m[c][c];
+            for k in c..N {
+                m[r][k] -= f * m[c][k];
+            }
+            x[r] -= f * x[c];
+        }
+    }
+    for c in (0..N).rev() {
+        for k in c + 1..N {
+            x[c] -= m[c][k] * x[k];
+        }
+        x[c] /= m[c][c];
+    }
+    let res = samples
+        .iter()
+        .map(|&(t, q)| {
+            let b = basis(t);
+            let f: Real = (0..N).map(|i| b[i] * x[i]).sum();
+            (q - f) * (q - f)
+        })
+        .sum();
+    (res, x[0], x[1])
+}
+
+/// Fit a damped oscillation to `samples` (t, q): ω is searched on a grid over
+/// [0.25, 4] × `omega_guess` (geometric, 1 ‰ steps), the damping rate β over
+/// [0, ω_guess/2], then both refined by shrinking the grid around the best point.
+pub fn fit_damped_oscillation(samples: &[(Real, Real)], omega_guess: Real) -> DampedFit {
+    let mut best = (Real::INFINITY, omega_guess, 0.0);
+    let n_beta = 16;
+    let beta_max = 0.5 * omega_guess;
+    let mut omega = 0.25 * omega_guess;
+    while omega <= 4.0 * omega_guess {
+        for k in 0..=n_beta {
+            let beta = beta_max * k as Real / n_beta as Real;
+            let (r, _, _) = linear_fit(samples, omega, beta);
+            if r < best.0 {
+                best = (r, omega, beta);
+            }
+        }
+        omega *= 1.001;
+    }
+    let (mut dw, mut db) = (0.002 * best.1, beta_max / n_beta as Real);
+    for _ in 0..30 {
+        let (_, w0, b0) = best;
+        for a in -2..=2 {
+            for b in -2..=2 {
+                let (w, bb) = (
+                    w0 + a as Real * dw / 2.0,
+                    (b0 + b as Real * db / 2.0).max(0.0),
+                );
+                let (r, _, _) = linear_fit(samples, w, bb);
+                if r < best.0 {
+                    best = (r, w, bb);
+                }
+            }
+        }
+        dw *= 0.5;
+        db *= 0.5;
+    }
+    let (res, a, b) = linear_fit(samples, best.1, best.2);
+    let mean = samples.iter().map(|s| s.1).sum::<Real>() / samples.len().max(1) as Real;
+    let var: Real = samples.iter().map(|s| (s.1 - mean).powi(2)).sum();
+    DampedFit {
+        omega: best.1,
+        damping: best.2,
+        amplitude: a.hypot(b),
+        residual: (res / var.max(Real::MIN_POSITIVE)).sqrt(),
+    }
+}
+
+/// Oscillating droplet (2D, mode 2), started by a planar strain velocity: the angular frequency
+/// of I_xx − I_yy of the liquid, fitted as in the module doc, gives the period 2π/ω_d of the
+/// damped oscillation, and √(ω_d² + β²) the undamped one, which is compared with Lamb's
+/// ω² = 6σ / ((ρ_l + ρ_g) R³). `bar`: 5 % at density ratio 1, 10 % at 770.
+pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, ValidationError> {
+    let t0 = Instant::now();
+    let mut sim = start::<2>(case)?;
+    let sigma = surface_tension_of(case);
+    let radius = drop_radius(case);
+    let rho_sum: Real = case.phases.iter().map(|p| p.rest_density).sum();
+    let omega = (6.0 * sigma / (rho_sum * radius.powi(3))).sqrt();
+    let period = 2.0 * PI / omega;
+    let mut signal = Vec::new();
+    let mut last = Real::NEG_INFINITY;
+    // At most ~1000 samples: the fit's cost is linear in them, and the oscillation needs ≳ 50
+    // per period.
+    let every = case.time.end_time / 1000.0;
+    advance(&mut sim, case, case.time.end_time, |s| {
+        if s.time - last < every {
+            return;
+        }
+        last = s.time;
+        let c = liquid_centre(s);
+        let (mut ixx, mut iyy) = (0.0, 0.0);
+        for i in 0..s.parts.n_real {
+            if liquid(s, i) {
+                let o = offset(s, &s.parts.pos[i], &c);
+                ixx += s.parts.mass[i] * o[0] * o[0];
+                iyy += s.parts.mass[i] * o[1] * o[1];
+            }
+        }
+        signal.push((s.time, ixx - iyy));
+    })?;
+    let fit = fit_damped_oscillation(&signal, omega);
+    let undamped = fit.omega.hypot(fit.damping);
+    let measured = 2.0 * PI / undamped;
+    let scale = signal.iter().map(|p| p.1.abs()).fold(0.0, Real::max);
+    Ok(Measurement {
+        case: case.name.clone(),
+        checks: vec![Check {
+            quantity: format!(
+                "|T − T_Lamb| / T_Lamb, T = 2π/√(ω_d² + β²) = {measured:.4} from the damped-cosine \
+                 fit of I_xx − I_yy over t ≤ {} (ω_d = {:.3}, β = {:.3}, rms residual {:.1} %)",
+                case.time.end_time,
+                fit.omega,
+                fit.damping,
+                100.0 * fit.residual
+            ),
+            reference: format!("Lamb mode 2: T = 2π/ω = {period:.4}"),
+            bar,
+            measured: (measured - period).abs() / period,
+            unit: Unit::Percent,
+        }],
+        resolution: drop_resolution(case, radius, &sim),
+        wall_seconds: t0.elapsed().as_secs_f64(),
+        plot: Some(Plot {
+            title: format!("{}: (I_xx − I_yy) over time", case.name),
+            x_label: "t / T_Lamb".into(),
+            y_label: "(I_xx − I_yy) / max".into(),
+            series: vec![
+                Series {
+                    label: "simulation".into(),
+                    points: signal
+                        .iter()
+                        .map(|&(t, q)| (t / period, q / scale))
+                        .collect(),
+                    markers: false,
+                },
+                Series {
+                    label: "sin(ωt), Lamb's ω".into(),
+                    points: (0..=200)
+                        .map(|k| {
+                            let t = case.time.end_time * k as Real / 200.0;
+                            (t / period, (omega * t).sin())
+                        })
+                        .collect(),
+                    markers: false,
+                },
+            ],
+        }),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A known damped cosine with a drift and a higher-frequency wiggle is recovered.
+    #[test]
+    fn fit_recovers_a_damped_oscillation() {
+        let (w, b) = (13.86, 0.4);
+        let samples: Vec<(Real, Real)> = (0..800)
+            .map(|k| {
+                let t = 1.5 * k as Real / 800.0;
+                let q = (-b * t).exp() * (0.7 * (w * t).cos() + 0.3 * (w * t).sin())
+                    + 0.05
+                    + 0.1 * t
+                    + 0.08 * (5.3 * w * t).sin();
+                (t, q)
+            })
+            .collect();
+        let fit = fit_damped_oscillation(&samples, 0.8 * w);
+        assert!((fit.omega - w).abs() < 2e-3 * w, "{fit:?}");
+        assert!((fit.damping - b).abs() < 0.05, "{fit:?}");
+        assert!((fit.amplitude - 0.7f64.hypot(0.3)).abs() < 0.01, "{fit:?}");
+    }
+}
