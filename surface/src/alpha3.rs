@@ -6,12 +6,18 @@
 //! one. This is CGAL's regularized α-shape of the tetrahedra (GUDHI's AlphaComplex filtration
 //! ≤ α²), checked facet for facet in the tests. Its vertices are input particles.
 //!
+//! [`alpha_shape_3d`] then repairs the two degenerate pieces lattice clouds give (zero-volume
+//! shells of flat tetrahedra, edges pinched by a fin): see [`crate::repair`] for the rules and
+//! their thresholds. [`alpha_shape_3d_regularized`] and [`regularized_facets`] give the exact
+//! α-shape before that repair.
+//!
 //! The circumradius is computed from the vertices in increasing index order, so the same
 //! tetrahedron gives bit-identical values in every block of a block-parallel run.
 
 use crate::delaunay3::Delaunay3;
 use crate::mesh::Mesh;
 use crate::real::{cross, dot, norm2, sub, Point3, Real};
+use crate::repair::{repair, Repair};
 use crate::{Error, Result};
 use rayon::prelude::*;
 
@@ -124,10 +130,12 @@ pub fn boundary_facets(
     out
 }
 
-/// The α-shape of a point cloud as a triangle mesh over the boundary particles.
+/// Boundary facets of the exact regularized α-shape (no repair): canonical (smallest index
+/// first, orientation kept) and sorted, over indices of `points`. Equal to GUDHI's (CGAL's)
+/// facet for facet on generic clouds.
 ///
 /// Errors: α or dx not positive and finite, non-finite points, fewer than 4 distinct points.
-pub fn alpha_shape_3d(points: &[Point3], params: &AlphaParams) -> Result<Mesh> {
+pub fn regularized_facets(points: &[Point3], params: &AlphaParams) -> Result<Vec<[u32; 3]>> {
     let alpha_abs = params.alpha_abs()?;
     if points.is_empty() {
         return Err(Error::Empty("the point cloud is empty".into()));
@@ -142,5 +150,33 @@ pub fn alpha_shape_3d(points: &[Point3], params: &AlphaParams) -> Result<Mesh> {
     };
     let mut facets: Vec<[u32; 3]> = facets.into_iter().map(crate::mesh::canonical).collect();
     facets.par_sort_unstable();
-    Ok(Mesh::from_indexed(points, &facets))
+    Ok(facets)
+}
+
+/// The exact regularized α-shape as a mesh, without the [`crate::repair`] of its degenerate
+/// pieces (it may hold zero-volume shells and pinched edges on lattice clouds).
+pub fn alpha_shape_3d_regularized(points: &[Point3], params: &AlphaParams) -> Result<Mesh> {
+    Ok(Mesh::from_indexed(
+        points,
+        &regularized_facets(points, params)?,
+    ))
+}
+
+/// [`alpha_shape_3d`] with what its repair changed.
+pub fn alpha_shape_3d_with_repair(
+    points: &[Point3],
+    params: &AlphaParams,
+) -> Result<(Mesh, Repair)> {
+    let mut facets = regularized_facets(points, params)?;
+    let rep = repair(points, params.alpha_abs()?, params.dx, &mut facets)?;
+    Ok((Mesh::from_indexed(points, &facets), rep))
+}
+
+/// The α-shape of a point cloud as a triangle mesh over the boundary particles: the regularized
+/// α-shape with its degenerate pieces repaired ([`crate::repair`]), so every shell is closed,
+/// edge-manifold, outward and encloses a positive volume.
+///
+/// Errors: α or dx not positive and finite, non-finite points, fewer than 4 distinct points.
+pub fn alpha_shape_3d(points: &[Point3], params: &AlphaParams) -> Result<Mesh> {
+    alpha_shape_3d_with_repair(points, params).map(|m| m.0)
 }

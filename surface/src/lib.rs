@@ -8,7 +8,10 @@
 //! - [`load_liquid`]: the x, y, z (and id, velocity when present) of one phase of an H5Part
 //!   step, streaming the phase column and reading only the selected particles.
 //! - [`alpha_shape_3d`]: regularized 3D α-shape → [`Mesh`] over the boundary particles,
-//!   single triangulation or block-parallel (equal facet for facet, see [`blocks`]).
+//!   single triangulation or block-parallel (equal facet for facet, see [`blocks`]), with the
+//!   zero-volume shells and pinched edges of lattice clouds repaired ([`repair`]) so every
+//!   shell is closed, edge-manifold and of positive volume;
+//!   [`alpha3::alpha_shape_3d_regularized`] is the exact α-shape before the repair.
 //! - [`alpha2::alpha_shape_2d`]: 2D α-shape (spade) → closed boundary polylines.
 //! - [`iso_surface`]: marching-cubes iso-surface of the colour field on a sparse grid.
 //! - [`smooth::taubin`]: Taubin λ|μ smoothing of either mesh.
@@ -34,6 +37,7 @@ pub mod mc_table;
 pub mod mesh;
 pub mod ply;
 pub mod real;
+pub mod repair;
 pub mod smooth;
 
 pub use alpha3::{alpha_shape_3d, AlphaParams};

@@ -2,6 +2,7 @@
 
 mod common;
 
+use sph_surface::alpha3::alpha_shape_3d_regularized;
 use sph_surface::check::check_mesh;
 use sph_surface::clouds;
 use sph_surface::{alpha_shape_3d, AlphaParams, Point3};
@@ -68,7 +69,7 @@ fn equals_gudhi_facet_for_facet_on_jittered_clouds() {
     for (seed, alpha, jitter) in [(1u64, 1.0, 0.3), (2, 1.3, 0.45), (3, 2.0, 0.3)] {
         let mut pts = clouds::ball(6.0, 1.0, jitter, seed, [0.0; 3]);
         pts.extend(clouds::ball(3.0, 1.0, jitter, seed + 10, [10.0, 0.0, 0.0]));
-        let mesh = alpha_shape_3d(&pts, &params(alpha, 1)).unwrap();
+        let mesh = alpha_shape_3d_regularized(&pts, &params(alpha, 1)).unwrap();
         let ours = sorted_triples(&mesh);
         let oracle = gudhi_facets(&pts, alpha);
         assert!(!oracle.is_empty());
