@@ -18,8 +18,9 @@
 //!    tetrahedra incident to the edge fall into two or more *runs* (chains of kept tetrahedra
 //!    joined through faces containing the edge). The run of largest volume stays; the kept
 //!    tetrahedra of the other runs at that edge are discarded (a fin of α-size is cut off, never
-//!    liquid added). Removing them can expose a new pinched edge, so this repeats, at most
-//!    [`MAX_ROUNDS`] times ([`Repair::remaining_nonmanifold`] reports any left).
+//!    liquid added). Removing them can expose a new pinched edge nearby, so this repeats until
+//!    none is left, at most [`MAX_ROUNDS`] rounds ([`Repair::remaining_nonmanifold`] reports
+//!    any left; none in the benchmark clouds or tests).
 //! 2. **Small shells.** Every shell (component through shared edges) enclosing less than
 //!    [`MIN_SHELL_VOLUME`] `dx³` in absolute value is dropped: a flat body is discarded, a flat
 //!    cavity filled. The threshold is 1 % of the volume a particle stands for: a flat tetrahedron
@@ -29,17 +30,19 @@
 //!    tetrahedron at all and so no mesh; the droplet analysis counts particles, not meshes, and
 //!    still counts those.
 //!
-//! Locality and blocks. Rule 2 is a function of the facet set. Rule 1 rebuilds the
-//! triangulation of the particles within [`SITE_RADIUS`] α of the pinched edge's midpoint (in
-//! global index order, so the symbolic perturbation agrees with the whole cloud): there a kept
-//! tetrahedron whose circumcentre lies within (`SITE_RADIUS` − 1) α of the midpoint is exactly a
-//! kept tetrahedron of the whole cloud (its sphere of radius ≤ α holds only local particles),
-//! and across faces of those within (`SITE_RADIUS` − 3) α the neighbours are exact too. The
-//! run tetrahedra have circumcentres within 2 α of the midpoint, their kept neighbours within
-//! 4 α ([`REGION_RADIUS`]); the facets of the kept tetrahedra there are re-derived before and
-//! after the removal and swapped in the mesh. Sites of one round are at least 2·`REGION_RADIUS`
-//! α apart, so their changes are independent. Both the single-block and the block-parallel
-//! construction hand the same facets to the same repair, so they stay equal facet for facet.
+//! Locality and blocks. Rule 2 is a function of the facet set. Rule 1 works on *sites*: the
+//! pinched edges' midpoints, grouped into boxes more than [`SITE_GAP`] α apart. A site
+//! triangulates the particles within [`SITE_MARGIN`] = 8 α of its box (in global index order,
+//! so the symbolic perturbation agrees with the whole cloud). There a tetrahedron with
+//! circumradius ≤ α and circumcentre within 7 α of the box is exactly a kept tetrahedron of the
+//! whole cloud (its sphere holds only local particles), and the kept neighbours of those within
+//! 5 α are exact too. A pinched edge with its midpoint in the box has its runs within 2 α of the
+//! box and their neighbours within 4 α, so the facets of the kept tetrahedra within
+//! [`REGION_MARGIN`] = 5 α are re-derived before and after the site's passes and swapped in the
+//! mesh; sites 10 α apart neither read nor change each other's tetrahedra. Both the single-block
+//! and the block-parallel construction hand the same facets to the same repair, so they stay
+//! equal facet for facet; a test checks the repair against a twin that applies rule 1 to the
+//! whole cloud's triangulation.
 
 use crate::alpha3::{boundary_facets, kept_tets};
 use crate::delaunay3::Delaunay3;
@@ -51,12 +54,16 @@ use std::collections::HashSet;
 
 /// Shells enclosing less than this many `dx³` (in absolute value) are dropped.
 pub const MIN_SHELL_VOLUME: Real = 0.01;
-/// Radius (in α) of the local triangulation around a pinched edge.
-pub const SITE_RADIUS: Real = 8.0;
-/// Radius (in α) around a pinched edge whose kept tetrahedra's facets are re-derived.
-pub const REGION_RADIUS: Real = 4.0;
-/// Rounds of pinched-edge removal.
-pub const MAX_ROUNDS: usize = 16;
+/// Margin (in α) of the local triangulation around a site's box.
+pub const SITE_MARGIN: Real = 8.0;
+/// Margin (in α) around a site's box within which kept tetrahedra's facets are re-derived.
+pub const REGION_MARGIN: Real = 5.0;
+/// Sites whose boxes are closer than this (in α) are merged into one.
+pub const SITE_GAP: Real = 10.0;
+/// Rounds of site repair over the whole mesh.
+pub const MAX_ROUNDS: usize = 8;
+/// Passes over one site's pinched edges within its local triangulation.
+const MAX_PASSES: usize = 64;
 
 /// What the repair changed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -85,15 +92,15 @@ pub fn repair(
         if pinched.is_empty() {
             break;
         }
-        let sites = independent_sites(points, &pinched, 2.0 * REGION_RADIUS * alpha_abs);
+        let sites = site_boxes(points, &pinched, SITE_GAP * alpha_abs);
         let fixes: Vec<SiteFix> = sites
             .par_iter()
-            .map(|&(m, e)| fix_site(points, alpha_abs, m, e, &removed))
+            .map(|b| fix_site(points, alpha_abs, b, &removed))
             .collect::<Result<_>>()?;
         let mut gone = HashSet::new();
         let mut added = Vec::new();
         for f in fixes {
-            rep.pinched_edges += usize::from(!f.removed.is_empty());
+            rep.pinched_edges += f.edges;
             rep.removed_tets += f.removed.len();
             removed.extend(f.removed);
             gone.extend(f.gone);
@@ -142,23 +149,68 @@ fn midpoint(points: &[Point3], e: [u32; 2]) -> Point3 {
     [0, 1, 2].map(|k| 0.5 * (a[k] + b[k]))
 }
 
-/// Greedy choice (in edge order) of pinched edges whose midpoints are more than `sep` apart.
-fn independent_sites(points: &[Point3], edges: &[[u32; 2]], sep: Real) -> Vec<(Point3, [u32; 2])> {
-    let mut out: Vec<(Point3, [u32; 2])> = Vec::new();
-    for &e in edges {
-        let m = midpoint(points, e);
-        if out.iter().all(|s| norm2(sub(s.0, m)) > sep * sep) {
-            out.push((m, e));
-        }
-    }
-    out
+/// An axis-aligned box: a site's core, holding the midpoints of the pinched edges it repairs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Box3 {
+    lo: Point3,
+    hi: Point3,
 }
 
-/// The change of one site: facets leaving and entering the mesh, tetrahedra discarded.
+impl Box3 {
+    /// Euclidean distance of `p` to the box (0 inside); 1-Lipschitz in `p`, which the
+    /// exactness margins rely on.
+    fn dist(&self, p: Point3) -> Real {
+        let d = [0, 1, 2].map(|k| (self.lo[k] - p[k]).max(p[k] - self.hi[k]).max(0.0));
+        norm2(d).sqrt()
+    }
+    fn contains(&self, p: Point3) -> bool {
+        (0..3).all(|k| self.lo[k] <= p[k] && p[k] <= self.hi[k])
+    }
+    fn gap(&self, o: &Box3) -> Real {
+        let d = [0, 1, 2].map(|k| (o.lo[k] - self.hi[k]).max(self.lo[k] - o.hi[k]).max(0.0));
+        norm2(d).sqrt()
+    }
+    fn merge(&mut self, o: &Box3) {
+        for k in 0..3 {
+            self.lo[k] = self.lo[k].min(o.lo[k]);
+            self.hi[k] = self.hi[k].max(o.hi[k]);
+        }
+    }
+}
+
+/// Boxes of the pinched edges' midpoints, merged until every two are more than `gap` apart
+/// (then no site's change reaches another's re-derived region).
+fn site_boxes(points: &[Point3], edges: &[[u32; 2]], gap: Real) -> Vec<Box3> {
+    let mut boxes: Vec<Box3> = Vec::new();
+    for &e in edges {
+        let m = midpoint(points, e);
+        let mut b = Box3 { lo: m, hi: m };
+        // Absorb every box within reach, repeatedly: a grown box may reach boxes it did not.
+        loop {
+            let before = boxes.len();
+            boxes.retain(|o| {
+                let near = b.gap(o) <= gap;
+                if near {
+                    b.merge(o);
+                }
+                !near
+            });
+            if boxes.len() == before {
+                break;
+            }
+        }
+        boxes.push(b);
+    }
+    boxes
+}
+
+/// The change of one site: facets leaving and entering the mesh, tetrahedra discarded, edges
+/// resolved.
 struct SiteFix {
     gone: Vec<[u32; 3]>,
     added: Vec<[u32; 3]>,
     removed: Vec<[u32; 4]>,
+    edges: usize,
 }
 
 fn find(parent: &mut [u32], mut x: u32) -> u32 {
@@ -180,115 +232,183 @@ fn volume6(d: &Delaunay3, t: usize) -> Real {
     dot(sub(b, a), cross(sub(c, a), sub(e, a))).abs()
 }
 
-/// Resolve the pinched edge `e` (midpoint `m`) in a local triangulation.
+/// A site's local triangulation with the kept flags as repaired so far.
+struct Local {
+    d: Delaunay3,
+    /// Global index of each local point (increasing).
+    global: Vec<u32>,
+    kept: Vec<bool>,
+    /// Live finite tetrahedra of each local vertex (CSR).
+    start: Vec<u32>,
+    incident: Vec<u32>,
+}
+
+impl Local {
+    fn key(&self, t: usize) -> [u32; 4] {
+        let mut q = self.d.tet(t).map(|v| self.global[v as usize]);
+        q.sort_unstable();
+        q
+    }
+
+    /// Keep only the run of largest volume among the kept tetrahedra around local edge
+    /// `(a, b)`; returns the global keys of the tetrahedra discarded.
+    fn cut_edge(&mut self, a: u32, b: u32) -> Vec<[u32; 4]> {
+        let (s, e) = (self.start[a as usize], self.start[a as usize + 1]);
+        let star: Vec<usize> = self.incident[s as usize..e as usize]
+            .iter()
+            .map(|&t| t as usize)
+            .filter(|&t| self.kept[t] && self.d.tet(t).contains(&b))
+            .collect();
+        let mut parent: Vec<u32> = (0..star.len() as u32).collect();
+        for (i, &t) in star.iter().enumerate() {
+            let v = self.d.tet(t);
+            for k in 0..4 {
+                if v[k] == a || v[k] == b {
+                    continue;
+                }
+                if let Some(Ok(j)) = self.d.neighbor(t, k).map(|u| star.binary_search(&u)) {
+                    let (x, y) = (find(&mut parent, i as u32), find(&mut parent, j as u32));
+                    parent[x as usize] = y;
+                }
+            }
+        }
+        // Per run root: (volume, smallest tetrahedron key); the key breaks ties.
+        let mut runs: Vec<(u32, Real, [u32; 4])> = Vec::new();
+        for (i, &t) in star.iter().enumerate() {
+            let root = find(&mut parent, i as u32);
+            let (v, k) = (volume6(&self.d, t), self.key(t));
+            match runs.iter_mut().find(|r| r.0 == root) {
+                Some(r) => {
+                    r.1 += v;
+                    r.2 = r.2.min(k);
+                }
+                None => runs.push((root, v, k)),
+            }
+        }
+        if runs.len() < 2 {
+            return Vec::new();
+        }
+        let best = runs
+            .iter()
+            .max_by(|x, y| x.1.total_cmp(&y.1).then(y.2.cmp(&x.2)))
+            .map_or(0, |r| r.0);
+        let mut cut = Vec::new();
+        for (i, &t) in star.iter().enumerate() {
+            if find(&mut parent, i as u32) != best {
+                self.kept[t] = false;
+                cut.push(self.key(t));
+            }
+        }
+        cut
+    }
+}
+
+/// Repair the pinched edges whose midpoints lie in `core`, in a triangulation of the points
+/// within [`SITE_MARGIN`] α of it, pass after pass until none is left there.
 fn fix_site(
     points: &[Point3],
     alpha_abs: Real,
-    m: Point3,
-    e: [u32; 2],
+    core: &Box3,
     removed: &HashSet<[u32; 4]>,
 ) -> Result<SiteFix> {
-    let none = SiteFix {
+    let mut fix = SiteFix {
         gone: Vec::new(),
         added: Vec::new(),
         removed: Vec::new(),
+        edges: 0,
     };
-    let r = SITE_RADIUS * alpha_abs;
+    let reach = SITE_MARGIN * alpha_abs;
     let global: Vec<u32> = (0..points.len() as u32)
-        .filter(|&i| norm2(sub(points[i as usize], m)) <= r * r)
+        .into_par_iter()
+        .with_min_len(8192)
+        .filter(|&i| core.dist(points[i as usize]) <= reach)
         .collect();
     let local: Vec<Point3> = global.iter().map(|&i| points[i as usize]).collect();
     let d = match Delaunay3::new(&local) {
         Ok(d) => d,
-        Err(Error::TooFewPoints { .. }) => return Ok(none),
+        Err(Error::TooFewPoints { .. }) => return Ok(fix),
         Err(err) => return Err(err),
     };
-    let key = |t: usize| {
-        let mut q = d.tet(t).map(|v| global[v as usize]);
-        q.sort_unstable();
-        q
+    let kept = kept_tets(&d, alpha_abs);
+    let mut start = vec![0u32; local.len() + 1];
+    for t in 0..d.num_slots() {
+        if d.is_live(t) && d.is_finite(t) {
+            for v in d.tet(t) {
+                start[v as usize + 1] += 1;
+            }
+        }
+    }
+    for i in 0..local.len() {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut incident = vec![0u32; start[local.len()] as usize];
+    for t in 0..d.num_slots() {
+        if d.is_live(t) && d.is_finite(t) {
+            for v in d.tet(t) {
+                incident[fill[v as usize] as usize] = t as u32;
+                fill[v as usize] += 1;
+            }
+        }
+    }
+    let mut l = Local {
+        d,
+        global,
+        kept,
+        start,
+        incident,
     };
-    let mut kept = kept_tets(&d, alpha_abs);
     if !removed.is_empty() {
-        for (t, k) in kept.iter_mut().enumerate() {
-            if *k && removed.contains(&key(t)) {
-                *k = false;
+        for t in 0..l.d.num_slots() {
+            if l.kept[t] && removed.contains(&l.key(t)) {
+                l.kept[t] = false;
             }
         }
     }
-    let (Ok(la), Ok(lb)) = (global.binary_search(&e[0]), global.binary_search(&e[1])) else {
-        return Ok(none);
-    };
-    let (la, lb) = (la as u32, lb as u32);
-    let star: Vec<usize> = (0..d.num_slots())
-        .filter(|&t| kept[t] && d.tet(t).contains(&la) && d.tet(t).contains(&lb))
-        .collect();
-    let mut parent: Vec<u32> = (0..star.len() as u32).collect();
-    for (s, &t) in star.iter().enumerate() {
-        let v = d.tet(t);
-        for i in 0..4 {
-            if v[i] == la || v[i] == lb {
-                continue;
-            }
-            if let Some(Ok(s2)) = d.neighbor(t, i).map(|u| star.binary_search(&u)) {
-                let (x, y) = (find(&mut parent, s as u32), find(&mut parent, s2 as u32));
-                parent[x as usize] = y;
-            }
-        }
-    }
-    // Per run root: (volume, smallest tetrahedron key) — the tie-break keeps the choice total.
-    let mut runs: Vec<(u32, Real, [u32; 4])> = Vec::new();
-    for (s, &t) in star.iter().enumerate() {
-        let root = find(&mut parent, s as u32);
-        let (v, k) = (volume6(&d, t), key(t));
-        match runs.iter_mut().find(|r| r.0 == root) {
-            Some(r) => {
-                r.1 += v;
-                r.2 = r.2.min(k);
-            }
-            None => runs.push((root, v, k)),
-        }
-    }
-    if runs.len() < 2 {
-        return Ok(none);
-    }
-    let best = runs
-        .iter()
-        .max_by(|a, b| a.1.total_cmp(&b.1).then(b.2.cmp(&a.2)))
-        .map(|r| r.0)
-        .unwrap_or(0);
-    let q2 = (REGION_RADIUS * alpha_abs).powi(2);
-    let region = |c: Point3| norm2(sub(c, m)) <= q2;
-    let to_global = |f: Vec<[u32; 3]>| -> Vec<[u32; 3]> {
-        let mut f: Vec<[u32; 3]> = f
+    let region = REGION_MARGIN * alpha_abs;
+    let facets = |l: &Local| -> Vec<[u32; 3]> {
+        let mut f: Vec<[u32; 3]> = boundary_facets(&l.d, &l.kept, |c| core.dist(c) <= region)
             .into_iter()
-            .map(|t| canonical(t.map(|v| global[v as usize])))
+            .map(|t| canonical(t.map(|v| l.global[v as usize])))
             .collect();
         f.sort_unstable();
         f
     };
-    let before = to_global(boundary_facets(&d, &kept, region));
-    let mut cut = Vec::new();
-    for (s, &t) in star.iter().enumerate() {
-        if find(&mut parent, s as u32) != best {
-            kept[t] = false;
-            cut.push(key(t));
+    let before = facets(&l);
+    let mut current = before.clone();
+    for _ in 0..MAX_PASSES {
+        let pinched: Vec<[u32; 2]> = nonmanifold_edges(&current)
+            .into_iter()
+            .filter(|&e| core.contains(midpoint(points, e)))
+            .collect();
+        let mut changed = false;
+        for [a, b] in pinched {
+            let (Ok(la), Ok(lb)) = (l.global.binary_search(&a), l.global.binary_search(&b)) else {
+                continue;
+            };
+            let cut = l.cut_edge(la as u32, lb as u32);
+            if !cut.is_empty() {
+                fix.edges += 1;
+                changed = true;
+                fix.removed.extend(cut);
+            }
         }
+        if !changed {
+            break;
+        }
+        current = facets(&l);
     }
-    let after = to_global(boundary_facets(&d, &kept, region));
-    Ok(SiteFix {
-        gone: before
-            .iter()
-            .filter(|f| after.binary_search(f).is_err())
-            .copied()
-            .collect(),
-        added: after
-            .iter()
-            .filter(|f| before.binary_search(f).is_err())
-            .copied()
-            .collect(),
-        removed: cut,
-    })
+    fix.gone = before
+        .iter()
+        .filter(|f| current.binary_search(f).is_err())
+        .copied()
+        .collect();
+    fix.added = current
+        .iter()
+        .filter(|f| before.binary_search(f).is_err())
+        .copied()
+        .collect();
+    Ok(fix)
 }
 
 /// Drop the shells (components through shared edges) enclosing less than `min_volume` in

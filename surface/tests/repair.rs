@@ -10,7 +10,7 @@ use sph_surface::alpha3::{
 };
 use sph_surface::check::check_mesh;
 use sph_surface::ply::{write_ply, PlyOptions};
-use sph_surface::repair::REGION_RADIUS;
+use sph_surface::repair::REGION_MARGIN;
 use sph_surface::{clouds, AlphaParams, Delaunay3, Mesh, Point3};
 use std::collections::HashMap;
 
@@ -69,8 +69,8 @@ fn trimesh(mesh: &Mesh) -> Trimesh {
     }
 }
 
-/// The repaired mesh as a user sees it: closed, edge-manifold, oriented, every body of
-/// positive volume, by our checker and by trimesh.
+/// The repaired mesh as a user sees it: closed, edge-manifold, oriented (our checker and
+/// trimesh), every shell enclosing more than 0.01 dx³ (a body, or a cavity: negative).
 fn assert_clean(mesh: &Mesh, what: &str) -> Trimesh {
     let r = check_mesh(mesh);
     assert!(r.is_valid_closed(), "{what}: {r:?}");
@@ -78,8 +78,20 @@ fn assert_clean(mesh: &Mesh, what: &str) -> Trimesh {
     assert!(t.watertight && t.winding, "{what}: trimesh disagrees");
     assert_eq!(t.bodies.len(), r.components, "{what}");
     for b in &t.bodies {
-        assert!(b.1 > 0.01, "{what}: body of {} faces, volume {}", b.0, b.1);
+        assert!(
+            b.1.abs() > 0.01,
+            "{what}: shell of {} faces, volume {}",
+            b.0,
+            b.1
+        );
     }
+    t
+}
+
+/// [`assert_clean`], and every shell is a body of positive volume (no cavities).
+fn assert_clean_bodies(mesh: &Mesh, what: &str) -> Trimesh {
+    let t = assert_clean(mesh, what);
+    assert!(t.bodies.iter().all(|b| b.1 > 0.0), "{what}: a cavity");
     t
 }
 
@@ -174,7 +186,7 @@ fn pinched_edge_is_cut_like_the_whole_cloud_twin() {
         (1, 1, 0),
         "{rep:?}"
     );
-    let t = assert_clean(&fixed, "repaired ball");
+    let t = assert_clean_bodies(&fixed, "repaired ball");
     assert_eq!(t.bodies.len(), 1);
     assert_eq!(sorted(&fixed), twin_pinch_repair(&pts, 1.5));
 
@@ -189,7 +201,7 @@ fn pinched_edge_is_cut_like_the_whole_cloud_twin() {
         for &v in f {
             let p = pts[v as usize];
             let dist = (0..3).map(|k| (p[k] - m[k]).powi(2)).sum::<f64>().sqrt();
-            assert!(dist <= (REGION_RADIUS + 1.0) * 1.5, "facet {f:?} at {dist}");
+            assert!(dist <= (REGION_MARGIN + 1.0) * 1.5, "facet {f:?} at {dist}");
         }
     }
     let dv = r.volume - check_mesh(&fixed).volume;
@@ -222,7 +234,7 @@ fn zero_volume_cavity_of_a_solver_drop_is_filled() {
 
     let (fixed, rep) = alpha_shape_3d_with_repair(&pts, &params(0.1, 1)).unwrap();
     assert_eq!((rep.dropped_shells, rep.pinched_edges), (1, 0), "{rep:?}");
-    let t = assert_clean(&fixed, "drops");
+    let t = assert_clean_bodies(&fixed, "drops");
     assert_eq!(t.bodies.len(), 2);
     for k in 0..2 {
         assert!((t.bodies[k].1 - tr.bodies[k + 1].1).abs() < 1e-12);
@@ -255,7 +267,7 @@ fn four_particle_droplet_is_kept_and_a_flat_one_dropped() {
     assert_eq!(raw.components, 3, "{raw:?}");
     let (fixed, rep) = alpha_shape_3d_with_repair(&pts, &params(1.0, 1)).unwrap();
     assert_eq!(rep.dropped_shells, 1, "{rep:?}");
-    let t = assert_clean(&fixed, "ball and droplets");
+    let t = assert_clean_bodies(&fixed, "ball and droplets");
     assert_eq!(t.bodies.len(), 2);
     assert_eq!(t.bodies[0].0, 4);
     assert!(
@@ -278,7 +290,7 @@ fn block_parallel_repair_equals_single_block() {
     assert!(check_mesh(&raw1).nonmanifold_edges >= 1);
     let (single, rep) = alpha_shape_3d_with_repair(&pts, &params(1.0, 1)).unwrap();
     assert!(rep.pinched_edges >= 1, "{rep:?}");
-    assert_clean(&single, "two balls");
+    assert_clean_bodies(&single, "two balls");
     for blocks in [2, 3] {
         let raw = alpha_shape_3d_regularized(&pts, &params(1.0, blocks)).unwrap();
         assert_eq!(
@@ -290,4 +302,33 @@ fn block_parallel_repair_equals_single_block() {
         assert_eq!(rep_b, rep);
         assert_eq!(sorted(&multi), sorted(&single), "{blocks} blocks");
     }
+}
+
+#[test]
+fn dense_pinches_of_a_riddled_shape_are_all_resolved() {
+    // α = 1 dx on a lattice jittered by 0.45 dx barely exceeds the cells' circumradii: the
+    // α-shape of this ligament is riddled with cavities (44), pinched along 84 edges.
+    let pts = clouds::cylinder(6.0, 12.0, 1.0, 0.45, 3);
+    let p = |blocks| AlphaParams {
+        alpha: 1.0,
+        dx: 1.0,
+        blocks,
+    };
+    let raw = check_mesh(&alpha_shape_3d_regularized(&pts, &p(1)).unwrap());
+    assert!(raw.nonmanifold_edges > 20, "{raw:?}");
+    let (fixed, rep) = alpha_shape_3d_with_repair(&pts, &p(1)).unwrap();
+    assert_eq!(rep.remaining_nonmanifold, 0, "{rep:?}");
+    assert!(rep.pinched_edges > 0, "{rep:?}");
+    let t = assert_clean(&fixed, "riddled cylinder");
+    // One body; its cavities (gas pockets with volume) are real and stay.
+    assert_eq!(t.bodies.iter().filter(|b| b.1 > 0.0).count(), 1);
+    let vol = check_mesh(&fixed).volume;
+    assert!(
+        vol < raw.volume && vol > 0.95 * raw.volume,
+        "{vol} vs {}",
+        raw.volume
+    );
+    let (multi, rep_b) = alpha_shape_3d_with_repair(&pts, &p(3)).unwrap();
+    assert_eq!(rep_b, rep);
+    assert_eq!(sorted(&multi), sorted(&fixed));
 }
