@@ -5,8 +5,10 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
+use sph_surface::alpha3::regularized_facets;
 use sph_surface::check::check_mesh;
 use sph_surface::iso::{iso_surface, IsoParams};
+use sph_surface::repair::{nonmanifold_edges, repair};
 use sph_surface::smooth::{taubin, SmoothParams};
 use sph_surface::{alpha_shape_3d, clouds, AlphaParams, Point3};
 use std::io::Write;
@@ -190,13 +192,31 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             ..single
         };
         let (pm, m) = timed(|| pool.install(|| alpha_shape_3d(&pts, &multi)));
-        let same = pm?.canonical_facets() == mesh.canonical_facets();
+        let pm = pm?;
+        let same = pm.canonical_facets() == mesh.canonical_facets();
         let blocks = pool.install(|| sph_surface::blocks::block_count(n, 0));
         row(
             &format!("alpha-shape, ≤{blocks} slabs, {} threads", args.threads),
             n,
             m,
-            format!("equals single block: {same}"),
+            format!(
+                "equals single block: {same}, non-manifold edges {}",
+                check_mesh(&pm).nonmanifold_edges
+            ),
+        );
+        // The repair alone, on the exact α-shape's facets.
+        let mut facets = pool.install(|| regularized_facets(&pts, &multi))?;
+        let before = nonmanifold_edges(&facets).len();
+        let (rep, m) = timed(|| pool.install(|| repair(&pts, args.alpha, 1.0, &mut facets)));
+        let rep = rep?;
+        row(
+            "  of which the repair",
+            n,
+            m,
+            format!(
+                "exact α-shape: {before} non-manifold edges; {} cut, {} zero-volume shells dropped, {} left",
+                rep.pinched_edges, rep.dropped_shells, rep.remaining_nonmanifold
+            ),
         );
         let iso_p = IsoParams {
             cell: args.cell,

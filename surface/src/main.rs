@@ -4,6 +4,7 @@
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use sph_surface::alpha3::{alpha_shape_3d_regularized, alpha_shape_3d_with_repair};
 use sph_surface::check::{check_mesh, distance_stats, Analytic, MeshReport};
 use sph_surface::iso::{iso_surface, IsoParams};
 use sph_surface::load::{load_liquid, steps, Liquid, Phase};
@@ -64,6 +65,10 @@ enum Command {
         /// Blocks of the block-parallel construction (0 = automatic, 1 = single).
         #[arg(long, default_value_t = 0)]
         blocks: usize,
+        /// The exact regularized α-shape (CGAL's), without the repair of degenerate lattice
+        /// pieces (cut pinched edges or vertices, dropped zero-volume shells).
+        #[arg(long)]
+        exact: bool,
         /// Output PLY (`{step}` is replaced by the step index).
         #[arg(long, short)]
         output: String,
@@ -121,12 +126,17 @@ fn run(cli: Cli) -> Result<()> {
             input,
             alpha,
             blocks,
+            exact,
             output,
         } => for_steps(&input, &output, |liq, dx, out| {
             let params = AlphaParams { alpha, dx, blocks };
             if liq.dimension == 2 {
                 let pts: Vec<[f64; 2]> = liq.points.iter().map(|p| [p[0], p[1]]).collect();
-                let lines = alpha2::alpha_shape_2d(&pts, &params)?;
+                let lines = if exact {
+                    alpha2::alpha_shape_2d_exact(&pts, &params)?
+                } else {
+                    alpha2::alpha_shape_2d(&pts, &params)?
+                };
                 write_polylines_ply(out, &lines.points, &lines.loops, &ply_options(&input))?;
                 return Ok(format!(
                     "{} loops, area {:.6e}",
@@ -134,11 +144,23 @@ fn run(cli: Cli) -> Result<()> {
                     lines.area()
                 ));
             }
-            let mut mesh = alpha_shape_3d(&liq.points, &params)?;
+            let (mut mesh, note) = if exact {
+                (
+                    alpha_shape_3d_regularized(&liq.points, &params)?,
+                    String::new(),
+                )
+            } else {
+                let (m, r) = alpha_shape_3d_with_repair(&liq.points, &params)?;
+                let note = format!(
+                    "; repair: {} pinched edges cut, {} zero-volume shells dropped",
+                    r.pinched_edges, r.dropped_shells
+                );
+                (m, note)
+            };
             liq.attach_attributes(&mut mesh);
             smooth(&mut mesh, &input, dx)?;
             write_ply(out, &mesh, &ply_options(&input))?;
-            Ok(summary(&check_mesh(&mesh)))
+            Ok(summary(&check_mesh(&mesh)) + &note)
         }),
         Command::Iso {
             input,
