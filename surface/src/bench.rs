@@ -199,10 +199,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             &format!("alpha-shape, ≤{blocks} slabs, {} threads", args.threads),
             n,
             m,
-            format!(
-                "equals single block: {same}, non-manifold edges {}",
-                check_mesh(&pm).nonmanifold_edges
-            ),
+            {
+                let r = check_mesh(&pm);
+                format!(
+                    "equals single block: {same}, non-manifold edges {}, vertices {}",
+                    r.nonmanifold_edges, r.nonmanifold_vertices
+                )
+            },
         );
         // The repair alone, on the exact α-shape's facets.
         let mut facets = pool.install(|| regularized_facets(&pts, &multi))?;
@@ -214,8 +217,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             n,
             m,
             format!(
-                "exact α-shape: {before} non-manifold edges; {} cut, {} zero-volume shells dropped, {} left",
-                rep.pinched_edges, rep.dropped_shells, rep.remaining_nonmanifold
+                "exact α-shape: {before} non-manifold edges; {} pinched edges and {} vertices cut, {} zero-volume shells dropped, {} pinches left",
+                rep.pinched_edges, rep.pinched_vertices, rep.dropped_shells, rep.remaining
             ),
         );
         let iso_p = IsoParams {

@@ -16,6 +16,9 @@ pub struct MeshReport {
     /// Edges used by more than two triangles (e.g. two kept tetrahedra of an α-shape
     /// touching along an edge only).
     pub nonmanifold_edges: usize,
+    /// Vertices whose triangles form more than one fan through the vertex's edges (two bodies,
+    /// or one body twice, touching at a single particle); MeshLab reports these.
+    pub nonmanifold_vertices: usize,
     /// Edges traversed more often in one direction than in the other (for a manifold edge:
     /// its two triangles run it the same way).
     pub misoriented_edges: usize,
@@ -41,6 +44,10 @@ impl MeshReport {
     /// No edge in more than two triangles.
     pub fn edge_manifold(&self) -> bool {
         self.nonmanifold_edges == 0
+    }
+    /// No vertex where the surface touches itself (see [`MeshReport::nonmanifold_vertices`]).
+    pub fn vertex_manifold(&self) -> bool {
+        self.nonmanifold_vertices == 0
     }
     /// Neighbouring triangles agree on orientation.
     pub fn oriented(&self) -> bool {
@@ -124,6 +131,7 @@ pub fn check_mesh(mesh: &Mesh) -> MeshReport {
             nonmanifold += 1;
         }
     }
+    let nonmanifold_vertices = pinched_vertices(nv, &mesh.triangles).len();
     let components = (0..mesh.triangles.len() as u32)
         .filter(|&t| find(&mut parent, t) == t)
         .count();
@@ -133,6 +141,7 @@ pub fn check_mesh(mesh: &Mesh) -> MeshReport {
         triangles: mesh.triangles.len(),
         boundary_edges: boundary,
         nonmanifold_edges: nonmanifold,
+        nonmanifold_vertices,
         misoriented_edges: misoriented,
         degenerate_triangles: degenerate,
         duplicate_triangles: duplicate,
@@ -141,6 +150,60 @@ pub fn check_mesh(mesh: &Mesh) -> MeshReport {
         area,
         volume,
     }
+}
+
+/// Vertices (of `0..nv`) whose incident triangles fall into more than one group joined through
+/// edges at the vertex, in increasing order.
+pub fn pinched_vertices(nv: usize, tris: &[[u32; 3]]) -> Vec<u32> {
+    let mut start = vec![0u32; nv + 1];
+    for t in tris.iter().filter(|t| t.iter().all(|&v| (v as usize) < nv)) {
+        for &v in t {
+            start[v as usize + 1] += 1;
+        }
+    }
+    for i in 0..nv {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut star = vec![0u32; start[nv] as usize];
+    for (ti, t) in tris.iter().enumerate() {
+        if t.iter().all(|&v| (v as usize) < nv) {
+            for &v in t {
+                star[fill[v as usize] as usize] = ti as u32;
+                fill[v as usize] += 1;
+            }
+        }
+    }
+    let mut group = Vec::new();
+    (0..nv)
+        .filter(|&v| {
+            let ts = &star[start[v] as usize..start[v + 1] as usize];
+            // Flood the fan from the first triangle through triangles sharing a second vertex.
+            group.clear();
+            group.resize(ts.len(), false);
+            let mut stack = Vec::new();
+            if ts.is_empty() {
+                return false;
+            }
+            group[0] = true;
+            stack.push(0);
+            while let Some(i) = stack.pop() {
+                let a = tris[ts[i] as usize];
+                for j in 0..ts.len() {
+                    if !group[j] {
+                        let b = tris[ts[j] as usize];
+                        let shared = a.iter().filter(|&&x| x != v as u32 && b.contains(&x));
+                        if shared.count() > 0 {
+                            group[j] = true;
+                            stack.push(j);
+                        }
+                    }
+                }
+            }
+            group.iter().any(|g| !g)
+        })
+        .map(|v| v as u32)
+        .collect()
 }
 
 /// An analytic reference surface.
@@ -319,6 +382,24 @@ mod tests {
         m.triangles.push(m.triangles[1]);
         let r = check_mesh(&m);
         assert!(!r.closed() && r.degenerate_triangles == 1 && r.duplicate_triangles == 1);
+    }
+
+    #[test]
+    fn cubes_touching_at_a_corner_are_vertex_nonmanifold() {
+        let a = cube();
+        let mut m = cube();
+        // A second cube whose corner 0 is the first cube's corner 7 (1, 1, 1).
+        m.vertices.extend(
+            a.vertices[1..]
+                .iter()
+                .map(|p| [p[0] + 1.0, p[1] + 1.0, p[2] + 1.0]),
+        );
+        let shift = |v: u32| if v == 0 { 7 } else { v + 7 };
+        m.triangles.extend(a.triangles.iter().map(|t| t.map(shift)));
+        let r = check_mesh(&m);
+        assert!(r.is_valid_closed() && r.components == 2, "{r:?}");
+        assert_eq!(r.nonmanifold_vertices, 1, "{r:?}");
+        assert_eq!(check_mesh(&a).nonmanifold_vertices, 0);
     }
 
     #[test]

@@ -152,8 +152,8 @@ fn run(cli: Cli) -> Result<()> {
             } else {
                 let (m, r) = alpha_shape_3d_with_repair(&liq.points, &params)?;
                 let note = format!(
-                    "; repair: {} pinched edges cut, {} zero-volume shells dropped",
-                    r.pinched_edges, r.dropped_shells
+                    "; repair: {} pinched edges and {} pinched vertices cut, {} zero-volume shells dropped",
+                    r.pinched_edges, r.pinched_vertices, r.dropped_shells
                 );
                 (m, note)
             };
@@ -336,11 +336,12 @@ fn summary(r: &MeshReport) -> String {
 
 fn report_text(r: &MeshReport) -> String {
     format!(
-        "vertices {}\ntriangles {}\nclosed {}\nedge-manifold {}\noriented {}\ndegenerate triangles {}\nduplicate triangles {}\ncomponents {}\ngenus {}\narea {:.6e}\nvolume {:.6e}\n",
+        "vertices {}\ntriangles {}\nclosed {}\nedge-manifold {}\nvertex-manifold {}\noriented {}\ndegenerate triangles {}\nduplicate triangles {}\ncomponents {}\ngenus {}\narea {:.6e}\nvolume {:.6e}\n",
         r.vertices,
         r.triangles,
         r.closed(),
         r.edge_manifold(),
+        r.vertex_manifold(),
         r.oriented(),
         r.degenerate_triangles,
         r.duplicate_triangles,

@@ -14,13 +14,22 @@
 //!   triangles (1 edge in the 10⁶-particle benchmark cloud).
 //!
 //! The rules, applied in this order:
-//! 1. **Pinched edges.** Around an edge used by more than two boundary triangles, the kept
-//!    tetrahedra incident to the edge fall into two or more *runs* (chains of kept tetrahedra
-//!    joined through faces containing the edge). The run of largest volume stays; the kept
-//!    tetrahedra of the other runs at that edge are discarded (a fin of α-size is cut off, never
-//!    liquid added). Removing them can expose a new pinched edge nearby, so this repeats until
-//!    none is left, at most [`MAX_ROUNDS`] rounds ([`Repair::remaining_nonmanifold`] reports
-//!    any left; none in the benchmark clouds or tests).
+//! 1. **Pinched edges and vertices.** Around an edge used by more than two boundary
+//!    triangles, the kept tetrahedra incident to the edge fall into two or more *runs* (chains
+//!    of kept tetrahedra joined through faces containing the edge). The run of largest volume
+//!    stays; the kept tetrahedra of the other runs at that edge are discarded (a fin of α-size
+//!    is cut off). A particle where the surface touches itself (its triangles form more than
+//!    one fan: bodies meeting at one particle) is treated alike, the runs joined through faces
+//!    containing the particle; when the kept tetrahedra there form a single run, the pinch is
+//!    in the gas (cavities meeting at the particle) and all of them go. Cutting can expose a
+//!    new pinch nearby, so this repeats until none is left, at most [`MAX_ROUNDS`] rounds
+//!    ([`Repair::remaining`] reports any left; none in the benchmark clouds or tests). The
+//!    repair only ever discards tetrahedra, so it cannot cycle (filling the gas pinches instead
+//!    was tried: cuts and fills undid each other). At the recommended α = 1.5 dx no pinched
+//!    particle occurs in the benchmark or solver clouds; on a ligament riddled with cavities
+//!    (α = 1 dx, jitter 0.45 dx) the gas pinches cost 13 % of its volume. The 2D α-shape cuts
+//!    its pinched vertices by the same rule ([`crate::alpha2`]; in 2D every pinch has two
+//!    liquid runs).
 //! 2. **Small shells.** Every shell (component through shared edges) enclosing less than
 //!    [`MIN_SHELL_VOLUME`] `dx³` in absolute value is dropped: a flat body is discarded, a flat
 //!    cavity filled. The threshold is 1 % of the volume a particle stands for: a flat tetrahedron
@@ -31,13 +40,13 @@
 //!    still counts those.
 //!
 //! Locality and blocks. Rule 2 is a function of the facet set. Rule 1 works on *sites*: the
-//! pinched edges' midpoints, grouped into boxes more than [`SITE_GAP`] α apart. A site
+//! pinched edges' midpoints and pinched particles, grouped into boxes more than [`SITE_GAP`] α apart. A site
 //! triangulates the particles within [`SITE_MARGIN`] = 8 α of its box (in global index order,
 //! so the symbolic perturbation agrees with the whole cloud). There a tetrahedron with
 //! circumradius ≤ α and circumcentre within 7 α of the box is exactly a kept tetrahedron of the
 //! whole cloud (its sphere holds only local particles), and the kept neighbours of those within
-//! 5 α are exact too. A pinched edge with its midpoint in the box has its runs within 2 α of the
-//! box and their neighbours within 4 α, so the facets of the kept tetrahedra within
+//! 5 α are exact too. A pinched edge with its midpoint in the box (or a pinched particle in it)
+//! has its runs within 2 α of the box and their neighbours within 4 α, so the facets of the kept tetrahedra within
 //! [`REGION_MARGIN`] = 5 α are re-derived before and after the site's passes and swapped in the
 //! mesh; sites 10 α apart neither read nor change each other's tetrahedra. Both the single-block
 //! and the block-parallel construction hand the same facets to the same repair, so they stay
@@ -45,6 +54,7 @@
 //! whole cloud's triangulation.
 
 use crate::alpha3::{boundary_facets, kept_tets};
+use crate::check::pinched_vertices;
 use crate::delaunay3::Delaunay3;
 use crate::mesh::canonical;
 use crate::real::{cross, dot, norm2, sub, Point3, Real};
@@ -70,12 +80,15 @@ const MAX_PASSES: usize = 64;
 pub struct Repair {
     /// Pinched (non-manifold) edges resolved.
     pub pinched_edges: usize,
+    /// Pinched vertices (two fans touching at one particle) resolved.
+    pub pinched_vertices: usize,
     /// Kept tetrahedra discarded at pinched edges.
     pub removed_tets: usize,
     /// Shells dropped for enclosing less than [`MIN_SHELL_VOLUME`] dx³.
     pub dropped_shells: usize,
-    /// Non-manifold edges still present after [`MAX_ROUNDS`] rounds (0 unless pathological).
-    pub remaining_nonmanifold: usize,
+    /// Pinched edges and vertices still present after [`MAX_ROUNDS`] rounds (0 unless
+    /// pathological).
+    pub remaining: usize,
 }
 
 /// Repair `facets` (canonical, sorted, over indices of `points`; kept canonical and sorted).
@@ -86,14 +99,15 @@ pub fn repair(
     facets: &mut Vec<[u32; 3]>,
 ) -> Result<Repair> {
     let mut rep = Repair::default();
+    // The tetrahedra discarded so far, by sorted global vertices.
     let mut removed: HashSet<[u32; 4]> = HashSet::new();
-    let mut pinched = nonmanifold_edges(facets);
+    let mut sites = pinch_sites(points, facets);
     for _ in 0..MAX_ROUNDS {
-        if pinched.is_empty() {
+        if sites.is_empty() {
             break;
         }
-        let sites = site_boxes(points, &pinched, SITE_GAP * alpha_abs);
-        let fixes: Vec<SiteFix> = sites
+        let boxes = site_boxes(&sites, SITE_GAP * alpha_abs);
+        let fixes: Vec<SiteFix> = boxes
             .par_iter()
             .map(|b| fix_site(points, alpha_abs, b, &removed))
             .collect::<Result<_>>()?;
@@ -101,6 +115,7 @@ pub fn repair(
         let mut added = Vec::new();
         for f in fixes {
             rep.pinched_edges += f.edges;
+            rep.pinched_vertices += f.vertices;
             rep.removed_tets += f.removed.len();
             removed.extend(f.removed);
             gone.extend(f.gone);
@@ -113,11 +128,26 @@ pub fn repair(
         facets.extend(added);
         facets.par_sort_unstable();
         facets.dedup();
-        pinched = nonmanifold_edges(facets);
+        sites = pinch_sites(points, facets);
     }
-    rep.remaining_nonmanifold = pinched.len();
+    rep.remaining = sites.len();
     rep.dropped_shells = drop_small_shells(points, facets, MIN_SHELL_VOLUME * dx * dx * dx);
     Ok(rep)
+}
+
+/// Where the surface touches itself: the midpoints of the edges used by more than two facets
+/// and the particles whose facets form more than one fan.
+fn pinch_sites(points: &[Point3], facets: &[[u32; 3]]) -> Vec<Point3> {
+    let mut s: Vec<Point3> = nonmanifold_edges(facets)
+        .into_iter()
+        .map(|e| midpoint(points, e))
+        .collect();
+    s.extend(
+        pinched_vertices(points.len(), facets)
+            .into_iter()
+            .map(|v| points[v as usize]),
+    );
+    s
 }
 
 /// Undirected edges (smaller index first) used by more than two facets, sorted.
@@ -178,12 +208,11 @@ impl Box3 {
     }
 }
 
-/// Boxes of the pinched edges' midpoints, merged until every two are more than `gap` apart
+/// Boxes of the pinch sites, merged until every two are more than `gap` apart
 /// (then no site's change reaches another's re-derived region).
-fn site_boxes(points: &[Point3], edges: &[[u32; 2]], gap: Real) -> Vec<Box3> {
+fn site_boxes(sites: &[Point3], gap: Real) -> Vec<Box3> {
     let mut boxes: Vec<Box3> = Vec::new();
-    for &e in edges {
-        let m = midpoint(points, e);
+    for &m in sites {
         let mut b = Box3 { lo: m, hi: m };
         // Absorb every box within reach, repeatedly: a grown box may reach boxes it did not.
         loop {
@@ -211,6 +240,7 @@ struct SiteFix {
     added: Vec<[u32; 3]>,
     removed: Vec<[u32; 4]>,
     edges: usize,
+    vertices: usize,
 }
 
 fn find(parent: &mut [u32], mut x: u32) -> u32 {
@@ -238,32 +268,70 @@ struct Local {
     /// Global index of each local point (increasing).
     global: Vec<u32>,
     kept: Vec<bool>,
-    /// Live finite tetrahedra of each local vertex (CSR).
+    /// Live tetrahedra of each local vertex (CSR), super-vertex ones included.
     start: Vec<u32>,
     incident: Vec<u32>,
 }
 
 impl Local {
+    /// Local index of global point `g`, if it is in the site.
+    fn local(&self, g: u32) -> Option<u32> {
+        self.global.binary_search(&g).ok().map(|i| i as u32)
+    }
+
     fn key(&self, t: usize) -> [u32; 4] {
         let mut q = self.d.tet(t).map(|v| self.global[v as usize]);
         q.sort_unstable();
         q
     }
 
+    /// Kept tetrahedra at local vertex `a` satisfying `with`, in slot order.
+    fn star(&self, a: u32, with: impl Fn(&[u32; 4]) -> bool) -> Vec<usize> {
+        let (s, e) = (self.start[a as usize], self.start[a as usize + 1]);
+        self.incident[s as usize..e as usize]
+            .iter()
+            .map(|&t| t as usize)
+            .filter(|&t| self.kept[t] && with(&self.d.tet(t)))
+            .collect()
+    }
+
     /// Keep only the run of largest volume among the kept tetrahedra around local edge
     /// `(a, b)`; returns the global keys of the tetrahedra discarded.
     fn cut_edge(&mut self, a: u32, b: u32) -> Vec<[u32; 4]> {
-        let (s, e) = (self.start[a as usize], self.start[a as usize + 1]);
-        let star: Vec<usize> = self.incident[s as usize..e as usize]
-            .iter()
-            .map(|&t| t as usize)
-            .filter(|&t| self.kept[t] && self.d.tet(t).contains(&b))
-            .collect();
+        let star = self.star(a, |v| v.contains(&b));
+        self.cut_runs(star, |v, k| v[k] != a && v[k] != b)
+    }
+
+    /// The same around local vertex `a` (pinched by the caller's facets): runs join through
+    /// faces containing `a`. With a single run the pinch is in the gas (two cavities, or a
+    /// cavity and the outside, meeting at `a`): then all kept tetrahedra at `a` go, which joins
+    /// the gas there.
+    fn cut_vertex(&mut self, a: u32) -> Vec<[u32; 4]> {
+        let star = self.star(a, |_| true);
+        let cut = self.cut_runs(star.clone(), |v, k| v[k] != a);
+        if !cut.is_empty() {
+            return cut;
+        }
+        star.into_iter()
+            .map(|t| {
+                self.kept[t] = false;
+                self.key(t)
+            })
+            .collect()
+    }
+
+    /// Group `star` into runs (joined across the faces opposite corners `k` with
+    /// `joins(vertices, k)`), keep the run of largest volume, discard the others.
+    fn cut_runs(
+        &mut self,
+        star: Vec<usize>,
+        joins: impl Fn(&[u32; 4], usize) -> bool,
+    ) -> Vec<[u32; 4]> {
         let mut parent: Vec<u32> = (0..star.len() as u32).collect();
         for (i, &t) in star.iter().enumerate() {
             let v = self.d.tet(t);
             for k in 0..4 {
-                if v[k] == a || v[k] == b {
+                if !joins(&v, k) {
                     continue;
                 }
                 if let Some(Ok(j)) = self.d.neighbor(t, k).map(|u| star.binary_search(&u)) {
@@ -316,6 +384,7 @@ fn fix_site(
         added: Vec::new(),
         removed: Vec::new(),
         edges: 0,
+        vertices: 0,
     };
     let reach = SITE_MARGIN * alpha_abs;
     let global: Vec<u32> = (0..points.len() as u32)
@@ -332,8 +401,8 @@ fn fix_site(
     let kept = kept_tets(&d, alpha_abs);
     let mut start = vec![0u32; local.len() + 1];
     for t in 0..d.num_slots() {
-        if d.is_live(t) && d.is_finite(t) {
-            for v in d.tet(t) {
+        if d.is_live(t) {
+            for v in d.tet(t).into_iter().filter(|&v| (v as usize) < local.len()) {
                 start[v as usize + 1] += 1;
             }
         }
@@ -344,8 +413,8 @@ fn fix_site(
     let mut fill = start.clone();
     let mut incident = vec![0u32; start[local.len()] as usize];
     for t in 0..d.num_slots() {
-        if d.is_live(t) && d.is_finite(t) {
-            for v in d.tet(t) {
+        if d.is_live(t) {
+            for v in d.tet(t).into_iter().filter(|&v| (v as usize) < local.len()) {
                 incident[fill[v as usize] as usize] = t as u32;
                 fill[v as usize] += 1;
             }
@@ -377,20 +446,35 @@ fn fix_site(
     let before = facets(&l);
     let mut current = before.clone();
     for _ in 0..MAX_PASSES {
-        let pinched: Vec<[u32; 2]> = nonmanifold_edges(&current)
+        let mut changed = false;
+        let edges: Vec<[u32; 2]> = nonmanifold_edges(&current)
             .into_iter()
             .filter(|&e| core.contains(midpoint(points, e)))
             .collect();
-        let mut changed = false;
-        for [a, b] in pinched {
-            let (Ok(la), Ok(lb)) = (l.global.binary_search(&a), l.global.binary_search(&b)) else {
-                continue;
-            };
-            let cut = l.cut_edge(la as u32, lb as u32);
-            if !cut.is_empty() {
-                fix.edges += 1;
-                changed = true;
-                fix.removed.extend(cut);
+        for [a, b] in edges {
+            if let (Some(la), Some(lb)) = (l.local(a), l.local(b)) {
+                let cut = l.cut_edge(la, lb);
+                if !cut.is_empty() {
+                    fix.edges += 1;
+                    changed = true;
+                    fix.removed.extend(cut);
+                }
+            }
+        }
+        if !changed {
+            let verts: Vec<u32> = pinched_vertices(points.len(), &current)
+                .into_iter()
+                .filter(|&v| core.contains(points[v as usize]))
+                .collect();
+            for v in verts {
+                if let Some(lv) = l.local(v) {
+                    let cut = l.cut_vertex(lv);
+                    if !cut.is_empty() {
+                        fix.vertices += 1;
+                        changed = true;
+                        fix.removed.extend(cut);
+                    }
+                }
             }
         }
         if !changed {

@@ -69,11 +69,11 @@ fn trimesh(mesh: &Mesh) -> Trimesh {
     }
 }
 
-/// The repaired mesh as a user sees it: closed, edge-manifold, oriented (our checker and
-/// trimesh), every shell enclosing more than 0.01 dx³ (a body, or a cavity: negative).
+/// The repaired mesh as a user sees it: closed, edge- and vertex-manifold, oriented (our
+/// checker and trimesh), every shell enclosing more than 0.01 dx³ (a body, or a cavity: negative).
 fn assert_clean(mesh: &Mesh, what: &str) -> Trimesh {
     let r = check_mesh(mesh);
-    assert!(r.is_valid_closed(), "{what}: {r:?}");
+    assert!(r.is_valid_closed() && r.vertex_manifold(), "{what}: {r:?}");
     let t = trimesh(mesh);
     assert!(t.watertight && t.winding, "{what}: trimesh disagrees");
     assert_eq!(t.bodies.len(), r.components, "{what}");
@@ -305,9 +305,10 @@ fn block_parallel_repair_equals_single_block() {
 }
 
 #[test]
-fn dense_pinches_of_a_riddled_shape_are_all_resolved() {
+fn dense_pinched_edges_and_vertices_of_a_riddled_shape_are_all_resolved() {
     // α = 1 dx on a lattice jittered by 0.45 dx barely exceeds the cells' circumradii: the
-    // α-shape of this ligament is riddled with cavities (44), pinched along 84 edges.
+    // α-shape of this ligament is riddled with cavities (44), pinched along 84 edges and, once
+    // those are cut, at dozens of particles.
     let pts = clouds::cylinder(6.0, 12.0, 1.0, 0.45, 3);
     let p = |blocks| AlphaParams {
         alpha: 1.0,
@@ -315,16 +316,19 @@ fn dense_pinches_of_a_riddled_shape_are_all_resolved() {
         blocks,
     };
     let raw = check_mesh(&alpha_shape_3d_regularized(&pts, &p(1)).unwrap());
-    assert!(raw.nonmanifold_edges > 20, "{raw:?}");
-    let (fixed, rep) = alpha_shape_3d_with_repair(&pts, &p(1)).unwrap();
-    assert_eq!(rep.remaining_nonmanifold, 0, "{rep:?}");
-    assert!(rep.pinched_edges > 0, "{rep:?}");
-    let t = assert_clean(&fixed, "riddled cylinder");
-    // One body; its cavities (gas pockets with volume) are real and stay.
-    assert_eq!(t.bodies.iter().filter(|b| b.1 > 0.0).count(), 1);
-    let vol = check_mesh(&fixed).volume;
     assert!(
-        vol < raw.volume && vol > 0.95 * raw.volume,
+        raw.nonmanifold_edges > 20 && raw.nonmanifold_vertices > 20,
+        "{raw:?}"
+    );
+    let (fixed, rep) = alpha_shape_3d_with_repair(&pts, &p(1)).unwrap();
+    assert_eq!(rep.remaining, 0, "{rep:?}");
+    assert!(rep.pinched_edges > 0 && rep.pinched_vertices > 0, "{rep:?}");
+    let t = assert_clean(&fixed, "riddled cylinder");
+    assert!(t.bodies.iter().any(|b| b.1 > 1000.0), "the ligament stays");
+    let vol = check_mesh(&fixed).volume;
+    // Only tetrahedra are discarded; the gas pinches between the cavities cost ≈ 13 %.
+    assert!(
+        vol < raw.volume && vol > 0.8 * raw.volume,
         "{vol} vs {}",
         raw.volume
     );
