@@ -101,7 +101,8 @@ pub fn repair(
     let mut rep = Repair::default();
     // The tetrahedra discarded so far, by sorted global vertices.
     let mut removed: HashSet<[u32; 4]> = HashSet::new();
-    let mut sites = pinch_sites(points, facets);
+    let mut edges = sorted_edges(facets);
+    let mut sites = pinch_sites(points, facets, &edges);
     for _ in 0..MAX_ROUNDS {
         if sites.is_empty() {
             break;
@@ -128,17 +129,19 @@ pub fn repair(
         facets.extend(added);
         facets.par_sort_unstable();
         facets.dedup();
-        sites = pinch_sites(points, facets);
+        edges = sorted_edges(facets);
+        sites = pinch_sites(points, facets, &edges);
     }
     rep.remaining = sites.len();
-    rep.dropped_shells = drop_small_shells(points, facets, MIN_SHELL_VOLUME * dx * dx * dx);
+    let min_volume = MIN_SHELL_VOLUME * dx * dx * dx;
+    rep.dropped_shells = drop_small_shells(points, facets, &edges, min_volume);
     Ok(rep)
 }
 
 /// Where the surface touches itself: the midpoints of the edges used by more than two facets
 /// and the particles whose facets form more than one fan.
-fn pinch_sites(points: &[Point3], facets: &[[u32; 3]]) -> Vec<Point3> {
-    let mut s: Vec<Point3> = nonmanifold_edges(facets)
+fn pinch_sites(points: &[Point3], facets: &[[u32; 3]], edges: &[Edge]) -> Vec<Point3> {
+    let mut s: Vec<Point3> = nonmanifold_of(edges)
         .into_iter()
         .map(|e| midpoint(points, e))
         .collect();
@@ -152,17 +155,23 @@ fn pinch_sites(points: &[Point3], facets: &[[u32; 3]]) -> Vec<Point3> {
 
 /// Undirected edges (smaller index first) used by more than two facets, sorted.
 pub fn nonmanifold_edges(facets: &[[u32; 3]]) -> Vec<[u32; 2]> {
-    let mut e = facet_edges(facets);
-    e.par_sort_unstable();
-    e.chunk_by(|a, b| a.0 == b.0)
+    nonmanifold_of(&sorted_edges(facets))
+}
+
+fn nonmanifold_of(edges: &[Edge]) -> Vec<[u32; 2]> {
+    edges
+        .chunk_by(|a, b| a.0 == b.0)
         .filter(|c| c.len() > 2)
         .map(|c| c[0].0)
         .collect()
 }
 
-/// Every facet edge as (undirected edge, facet index).
-fn facet_edges(facets: &[[u32; 3]]) -> Vec<([u32; 2], u32)> {
-    facets
+/// A facet edge: (undirected edge, facet index).
+type Edge = ([u32; 2], u32);
+
+/// Every facet edge, sorted.
+fn sorted_edges(facets: &[[u32; 3]]) -> Vec<Edge> {
+    let mut e: Vec<Edge> = facets
         .par_iter()
         .enumerate()
         .flat_map_iter(|(i, t)| {
@@ -171,7 +180,9 @@ fn facet_edges(facets: &[[u32; 3]]) -> Vec<([u32; 2], u32)> {
                 ([a.min(b), a.max(b)], i as u32)
             })
         })
-        .collect()
+        .collect();
+    e.par_sort_unstable();
+    e
 }
 
 fn midpoint(points: &[Point3], e: [u32; 2]) -> Point3 {
@@ -497,12 +508,15 @@ fn fix_site(
 
 /// Drop the shells (components through shared edges) enclosing less than `min_volume` in
 /// absolute value; returns how many. Volumes are summed in facet order, relative to a vertex of
-/// the shell (no cancellation against the origin).
-fn drop_small_shells(points: &[Point3], facets: &mut Vec<[u32; 3]>, min_volume: Real) -> usize {
-    let mut e = facet_edges(facets);
-    e.par_sort_unstable();
+/// the shell (no cancellation against the origin). `edges`: [`sorted_edges`] of `facets`.
+fn drop_small_shells(
+    points: &[Point3],
+    facets: &mut Vec<[u32; 3]>,
+    edges: &[Edge],
+    min_volume: Real,
+) -> usize {
     let mut parent: Vec<u32> = (0..facets.len() as u32).collect();
-    for c in e.chunk_by(|a, b| a.0 == b.0) {
+    for c in edges.chunk_by(|a, b| a.0 == b.0) {
         for w in c.windows(2) {
             let (x, y) = (find(&mut parent, w[0].1), find(&mut parent, w[1].1));
             parent[x as usize] = y;
