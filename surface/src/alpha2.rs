@@ -13,8 +13,8 @@
 //!   triangle across that edge is not kept. A search over 1 000 jittered lattice discs
 //!   (jitter 0 … 0.45 dx, α 0.75 … 1.5 dx) found no loop enclosing less than 0.01 dx².
 //! - **Pinched vertices** (the 2D pinched edge): where two runs of kept triangles meet at one
-//!   particle (α near the cells' circumradius on a disordered lattice: 20 in 100 discs at
-//!   α = 1 dx, jitter 0.45 dx; none at α = 1.5 dx), the boundary visits the particle twice.
+//!   particle (α near the cells' circumradius on a disordered lattice: 20 pinched loops in
+//!   100 discs of radius 12 dx at α = 1 dx, jitter 0.45 dx; none at α = 1.5 dx), the boundary visits the particle twice.
 //!   As in 3D, the run of largest area around the particle stays and the kept triangles of the
 //!   others at that particle are discarded, until no particle is pinched (at most
 //!   [`MAX_PASSES`] passes; a pinch left after them is chained through, visited twice).

@@ -6,8 +6,8 @@
 //! one. This is CGAL's regularized α-shape of the tetrahedra (GUDHI's AlphaComplex filtration
 //! ≤ α²), checked facet for facet in the tests. Its vertices are input particles.
 //!
-//! [`alpha_shape_3d`] then repairs the two degenerate pieces lattice clouds give (zero-volume
-//! shells of flat tetrahedra, edges pinched by a fin): see [`crate::repair`] for the rules and
+//! [`alpha_shape_3d`] then repairs the degenerate pieces lattice clouds give (zero-volume
+//! shells of flat tetrahedra, edges or particles where the surface touches itself): see [`crate::repair`] for the rules and
 //! their thresholds. [`alpha_shape_3d_regularized`] and [`regularized_facets`] give the exact
 //! α-shape before that repair.
 //!
@@ -154,7 +154,7 @@ pub fn regularized_facets(points: &[Point3], params: &AlphaParams) -> Result<Vec
 }
 
 /// The exact regularized α-shape as a mesh, without the [`crate::repair`] of its degenerate
-/// pieces (it may hold zero-volume shells and pinched edges on lattice clouds).
+/// pieces (it may hold zero-volume shells and pinched edges or vertices on lattice clouds).
 pub fn alpha_shape_3d_regularized(points: &[Point3], params: &AlphaParams) -> Result<Mesh> {
     Ok(Mesh::from_indexed(
         points,
@@ -174,7 +174,8 @@ pub fn alpha_shape_3d_with_repair(
 
 /// The α-shape of a point cloud as a triangle mesh over the boundary particles: the regularized
 /// α-shape with its degenerate pieces repaired ([`crate::repair`]), so every shell is closed,
-/// edge-manifold, outward and encloses a positive volume.
+/// edge- and vertex-manifold, outward, and encloses more than 0.01 dx³ (a body; a cavity counts
+/// negative).
 ///
 /// Errors: α or dx not positive and finite, non-finite points, fewer than 4 distinct points.
 pub fn alpha_shape_3d(points: &[Point3], params: &AlphaParams) -> Result<Mesh> {

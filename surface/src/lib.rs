@@ -9,10 +9,11 @@
 //!   step, streaming the phase column and reading only the selected particles.
 //! - [`alpha_shape_3d`]: regularized 3D α-shape → [`Mesh`] over the boundary particles,
 //!   single triangulation or block-parallel (equal facet for facet, see [`blocks`]), with the
-//!   zero-volume shells and pinched edges of lattice clouds repaired ([`repair`]) so every
-//!   shell is closed, edge-manifold and of positive volume;
+//!   zero-volume shells and pinched edges and vertices of lattice clouds repaired
+//!   ([`repair`]) so every shell is closed, edge- and vertex-manifold and encloses a volume;
 //!   [`alpha3::alpha_shape_3d_regularized`] is the exact α-shape before the repair.
-//! - [`alpha2::alpha_shape_2d`]: 2D α-shape (spade) → closed boundary polylines.
+//! - [`alpha2::alpha_shape_2d`]: 2D α-shape (spade) → closed boundary polylines, pinched
+//!   vertices cut alike ([`alpha2::alpha_shape_2d_exact`] without).
 //! - [`iso_surface`]: marching-cubes iso-surface of the colour field on a sparse grid.
 //! - [`smooth::taubin`]: Taubin λ|μ smoothing of either mesh.
 //! - [`check_mesh`] and [`check::distance_stats`]: topology, area, volume, components, genus,

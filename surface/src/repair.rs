@@ -1,5 +1,6 @@
-//! Manifold repair of the 3D α-shape: the exported mesh is a set of closed, edge-manifold,
-//! outward shells of positive volume, as MeshLab and trimesh expect.
+//! Manifold repair of the 3D α-shape: the exported mesh is a set of closed, edge- and
+//! vertex-manifold, outward shells, none of zero volume (bodies enclose a positive volume,
+//! their cavities a negative one), as MeshLab and trimesh expect.
 //!
 //! Why. The regularized α-shape ([`crate::alpha3`]) is exact, but on lattice clouds (SPH
 //! particles start on one) it has two kinds of degenerate pieces:
