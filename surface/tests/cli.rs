@@ -147,6 +147,7 @@ fn alpha_iso_check_and_compare_on_a_real_file() {
     for needle in [
         "closed true",
         "edge-manifold true",
+        "vertex-manifold true",
         "oriented true",
         "components 1",
         "distance",
@@ -248,4 +249,57 @@ fn bad_input_fails_cleanly_without_output() {
         assert!(!err.contains("panicked"), "{err}");
         assert!(!out.exists(), "{args:?} left an output");
     }
+}
+
+#[test]
+fn alpha_repairs_the_solver_drops_zero_volume_cavity_and_exact_keeps_it() {
+    // The liquid of step 3 of the end-to-end case (see tests/repair.rs), as an H5Part file.
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/crossflow-tiny-step3-liquid.txt"
+    ))
+    .unwrap();
+    let pts: Vec<Vec<f64>> = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let h5 = dir.path().join("drops.h5part");
+    let mut w = Writer::create(&h5, WriterOptions::default()).unwrap();
+    w.set_attr("dx", 0.1).unwrap();
+    w.set_attr("dimension", 3u64).unwrap();
+    let mut s = w.begin_step(0, 0.03, 3).unwrap();
+    for (k, name) in ["x", "y", "z"].iter().enumerate() {
+        s.write(name, &pts.iter().map(|p| p[k]).collect::<Vec<f64>>())
+            .unwrap();
+    }
+    s.write("phase", &vec![1u8; pts.len()]).unwrap();
+    s.commit().unwrap();
+    w.finish().unwrap();
+    let h = h5.to_str().unwrap();
+    let mut components = Vec::new();
+    for exact in [false, true] {
+        let ply = dir.path().join(format!("a-{exact}.ply"));
+        let mut args = vec!["alpha", h, "--step", "0", "--alpha", "1.5", "-o"];
+        args.push(ply.to_str().unwrap());
+        if exact {
+            args.push("--exact");
+        }
+        let (ok, out, err) = run(&args);
+        assert!(ok, "{err}");
+        assert_eq!(
+            out.contains("1 zero-volume shells dropped"),
+            !exact,
+            "{out}"
+        );
+        let (ok, out, err) = run(&["check", ply.to_str().unwrap()]);
+        assert!(ok, "{err}");
+        for needle in ["closed true", "edge-manifold true", "vertex-manifold true"] {
+            assert!(out.contains(needle), "{needle} missing in\n{out}");
+        }
+        let line = out.lines().find(|l| l.starts_with("components")).unwrap();
+        components.push(line.to_string());
+    }
+    assert_eq!(components, ["components 2", "components 3"]);
 }
