@@ -260,25 +260,63 @@ fn print_result(name: &str, dim: usize, r: &BenchResult) {
     );
 }
 
-/// All configurations in 3D and 2D, then the two-phase box of each dimension, printed in the
-/// `bench …` line format plus the breakdown and the two-phase/default ratio.
-pub fn run_benchmarks(quick: bool) -> Result<(), CaseError> {
-    let (n3, n2, steps) = if quick { (24, 128, 10) } else { (64, 512, 50) };
+/// Which lines [`run_benchmarks`] runs.
+#[derive(Clone, Debug, Default)]
+pub struct Selection {
+    /// Smaller boxes and fewer steps (a smoke run).
+    pub quick: bool,
+    /// Configuration names to run (`default`, …, `two-phase`); empty: all.
+    pub only: Vec<String>,
+    /// Dimension to run (2 or 3); `None`: both.
+    pub dimension: Option<usize>,
+}
+
+impl Selection {
+    fn wants(&self, name: &str) -> bool {
+        self.only.is_empty() || self.only.iter().any(|n| n == name)
+    }
+}
+
+/// Every configuration name [`run_benchmarks`] knows.
+pub fn config_names() -> Vec<&'static str> {
+    CONFIGS
+        .iter()
+        .map(|c| c.name)
+        .chain(std::iter::once("two-phase"))
+        .collect()
+}
+
+/// The selected configurations in 3D and 2D, then the two-phase box of each dimension, printed
+/// in the `bench …` line format plus the breakdown and (when the default ran too) the
+/// two-phase/default ratio.
+pub fn run_benchmarks(selection: &Selection) -> Result<(), CaseError> {
+    let (n3, n2, steps) = if selection.quick {
+        (24, 128, 10)
+    } else {
+        (64, 512, 50)
+    };
     for (dim, n) in [(3, n3), (2, n2)] {
-        let mut default_us = f64::NAN;
-        for config in &CONFIGS {
+        if selection.dimension.is_some_and(|d| d != dim) {
+            continue;
+        }
+        let mut default_us = None;
+        for config in CONFIGS.iter().filter(|c| selection.wants(c.name)) {
             let r = bench_config(dim, n, steps, config)?;
             print_result(config.name, dim, &r);
             if config.name == "default" {
-                default_us = r.us_per_particle_step;
+                default_us = Some(r.us_per_particle_step);
             }
         }
-        let r = bench_two_phase(dim, n, steps)?;
-        print_result("two-phase", dim, &r);
-        println!(
-            "  two-phase/default = {:.2}",
-            r.us_per_particle_step / default_us
-        );
+        if selection.wants("two-phase") {
+            let r = bench_two_phase(dim, n, steps)?;
+            print_result("two-phase", dim, &r);
+            if let Some(default_us) = default_us {
+                println!(
+                    "  two-phase/default = {:.2}",
+                    r.us_per_particle_step / default_us
+                );
+            }
+        }
     }
     Ok(())
 }

@@ -72,6 +72,13 @@ enum Command {
         /// Smaller boxes and fewer steps (a smoke run, not the reference figures).
         #[arg(long)]
         quick: bool,
+        /// Run only these configurations (comma-separated: default, unsorted, particle-centred,
+        /// non-symmetric, quintic, two-phase); the two-phase/default ratio needs both.
+        #[arg(long, value_delimiter = ',', value_parser = clap::builder::PossibleValuesParser::new(sph_solver::bench::config_names()))]
+        only: Vec<String>,
+        /// Run only this dimension's boxes.
+        #[arg(long, value_parser = clap::value_parser!(u8).range(2..=3))]
+        dim: Option<u8>,
         /// Time the 2D box on the ranks of this job (run under mpirun) and print one line.
         #[arg(long, conflicts_with = "mpi_scaling")]
         mpi: bool,
@@ -246,6 +253,8 @@ fn real_main(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<()> 
         }
         Command::Bench {
             quick,
+            only,
+            dim,
             mpi,
             mpi_scaling,
             side,
@@ -272,7 +281,11 @@ fn real_main(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<()> 
                 bench::scaling(&exe, &what, weak_side, steps, repeat.max(1), series)
                     .map_err(|e| anyhow::anyhow!("{e}"))?;
             } else {
-                sph_solver::bench::run_benchmarks(quick)?
+                sph_solver::bench::run_benchmarks(&sph_solver::bench::Selection {
+                    quick,
+                    only,
+                    dimension: dim.map(usize::from),
+                })?
             }
         }
         Command::Validate { out, quick } => sph_solver::validation::run_all(&out, quick)?,

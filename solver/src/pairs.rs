@@ -7,12 +7,20 @@
 //!   `false` stores both orientations for owned fluid particles and each pass writes only to
 //!   the first index.
 //!
+//! - The default build (cube-centred, symmetric) runs on half cells of the search grid, walked
+//!   as contiguous rows along x ([`build_pairs_with`]), and can hand each pair to a
+//!   [`PairSink`] as it is found: the solver sums σ there ([`DensitySink`]), so the density needs
+//!   no pass of its own. Measured with callgrind on `sph-solve bench --quick --only two-phase
+//!   --dim 3` (24³, 12 force evaluations): pair build + density 2.06e9 → 1.50e9 instructions,
+//!   the whole run 3.55e9 → 2.99e9.
+//!
 //! Two lists come out: `fluid` (pairs with at least one owned fluid particle: density and forces)
 //! and `wall` (`[wall, fluid]` with an owned wall particle: the wall boundary condition).
 //! Ghost–ghost and wall–wall pairs are never stored.
 
 use crate::cells::CellList;
 use crate::grid::{full_stencil, half_stencil, Grid};
+use crate::kernel::Kernel;
 use crate::math::{norm2, sub, Real, Vector};
 use crate::particles::{Particles, PhaseTable};
 
@@ -54,47 +62,140 @@ pub fn role_flags<const D: usize>(parts: &Particles<D>, phases: &PhaseTable, out
 pub struct Stencils<const D: usize> {
     half: Vec<[isize; D]>,
     full: Vec<[isize; D]>,
+    /// The rows of the half-cell build ([`build_pairs_with`]): offsets in {−2 … 2}^D with no
+    /// step along x whose last non-zero component is positive (12 in 3D, 2 in 2D).
+    fine_rows: Vec<[isize; D]>,
 }
 
 impl<const D: usize> Default for Stencils<D> {
     fn default() -> Self {
         let mut full = vec![[0isize; D]];
         full.extend(full_stencil::<D>());
+        let half = half_stencil::<D>();
+        let mut fine_rows = Vec::new();
+        for k in 0..5usize.pow(D as u32 - 1) {
+            let mut o = [0isize; D];
+            let mut r = k;
+            for c in o.iter_mut().skip(1) {
+                *c = (r % 5) as isize - 2;
+                r /= 5;
+            }
+            if o.iter().rev().find(|&&v| v != 0).is_some_and(|&v| v > 0) {
+                fine_rows.push(o);
+            }
+        }
         Stencils {
-            half: half_stencil::<D>(),
+            half,
             full,
+            fine_rows,
         }
     }
 }
 
-/// Hit test and classification of candidate pairs. Positions and roles are read from copies
-/// in cell order, so both candidate streams are contiguous slices whatever the memory order of
-/// the particles (with `sorted = false` this gather is where the unsorted order costs).
-struct Builder<'a, const D: usize> {
-    pos: &'a [Vector<D>],
+/// What a build does with each stored fluid pair besides storing it (called in list order, with
+/// the squared distance the hit test computed).
+pub trait PairSink {
+    fn fluid_pair(&mut self, i: usize, j: usize, r2: Real, symmetric: bool);
+}
+
+/// Store the pairs only.
+pub struct NoSink;
+
+impl PairSink for NoSink {
+    #[inline(always)]
+    fn fluid_pair(&mut self, _: usize, _: usize, _: Real, _: bool) {}
+}
+
+/// Add each fluid pair's kernel value to the number density σ while the pair is found (the
+/// density pass fused into the build: σ needs only r, which the hit test has just computed, so
+/// the separate pass over the list, with its second gather of both positions and its second
+/// square root, is saved). `sigma` must hold W(0) for every particle before the build; the
+/// terms are added in list order, so σ is bitwise that of
+/// [`crate::physics::density::number_density`] over the same list.
+pub struct DensitySink<'a, const D: usize, K: Kernel<D>> {
+    pub kernel: &'a K,
+    pub sigma: &'a mut [Real],
+}
+
+impl<const D: usize, K: Kernel<D>> PairSink for DensitySink<'_, D, K> {
+    #[inline(always)]
+    fn fluid_pair(&mut self, i: usize, j: usize, r2: Real, symmetric: bool) {
+        let w = self.kernel.w(r2.sqrt());
+        self.sigma[i] += w;
+        if symmetric {
+            self.sigma[j] += w;
+        }
+    }
+}
+
+/// Hit test and classification of candidate pairs. Positions (one array per axis) and roles
+/// are read from copies in cell order, so both candidate streams are contiguous slices whatever
+/// the memory order of the particles (with `sorted = false` this gather is where the unsorted
+/// order costs).
+struct Builder<'a, const D: usize, S: PairSink> {
+    xs: [&'a [Real]; D],
     flags: &'a [u8],
     /// Particle index of every cell-order slot (identity for the brute-force twin).
     order: &'a [u32],
     rc2: Real,
     out: &'a mut PairList,
+    sink: &'a mut S,
+    /// Squared distances of the current candidate range.
+    r2: &'a mut Vec<Real>,
+    /// Offsets of the hits in the current candidate range.
+    hits: &'a mut Vec<u32>,
 }
 
-impl<const D: usize> Builder<'_, D> {
-    /// Candidate pair of cell-order slots `a`, `b` (stored once).
+impl<const D: usize, S: PairSink> Builder<'_, D, S> {
+    /// Squared distances of slot `a` to the slots `rb` into `self.r2`, and the offsets of those
+    /// within the cut-off into `self.hits`; returns the hit count. The compaction is branch-free
+    /// (every offset is written, the fill pointer advances on a hit), so the ~80 % misses cost
+    /// no mispredicted branches.
     #[inline(always)]
-    fn half(&mut self, a: usize, b: usize) {
-        if norm2(&sub(&self.pos[a], &self.pos[b])) < self.rc2 {
-            self.classify(a, b);
+    fn test(&mut self, a: usize, rb: &std::ops::Range<usize>) -> usize {
+        let len = rb.len();
+        if self.hits.len() <= len {
+            self.r2.resize(len, 0.0);
+            self.hits.resize(len + 1, 0);
+        }
+        let xa: [Real; D] = std::array::from_fn(|d| self.xs[d][a]);
+        let xb: [&[Real]; D] = std::array::from_fn(|d| &self.xs[d][rb.clone()]);
+        let r2 = &mut self.r2[..len];
+        let hits = &mut self.hits[..len + 1];
+        // Equal lengths stated up front let the compiler drop the bounds checks of the loop.
+        assert!(xb.iter().all(|x| x.len() == len));
+        let mut n = 0;
+        for k in 0..len {
+            let mut s = 0.0;
+            for d in 0..D {
+                let t = xa[d] - xb[d][k];
+                s += t * t;
+            }
+            r2[k] = s;
+            hits[n] = k as u32;
+            n += (s < self.rc2) as usize;
+        }
+        n
+    }
+
+    /// Candidates of slot `a` against the slots `rb` (none of them `a`), each stored once.
+    #[inline(always)]
+    fn block(&mut self, a: usize, rb: std::ops::Range<usize>) {
+        let n = self.test(a, &rb);
+        for h in 0..n {
+            let k = self.hits[h] as usize;
+            self.classify(a, rb.start + k, self.r2[k]);
         }
     }
 
     /// Store a pair within the cut-off in the lists it belongs to.
     #[inline(always)]
-    fn classify(&mut self, a: usize, b: usize) {
+    fn classify(&mut self, a: usize, b: usize, r2: Real) {
         let (fi, fj) = (self.flags[a], self.flags[b]);
         let (i, j) = (self.order[a], self.order[b]);
         if (fi | fj) & OWNED_FLUID != 0 {
             self.out.fluid.push([i, j]);
+            self.sink.fluid_pair(i as usize, j as usize, r2, true);
         }
         if fi & OWNED_WALL != 0 && fj & FLUID != 0 {
             self.out.wall.push([i, j]);
@@ -103,89 +204,65 @@ impl<const D: usize> Builder<'_, D> {
         }
     }
 
-    /// Candidate ordered pair (stored for `a` only).
+    /// Ordered candidates of slot `a` against the range `rb` (which may contain `a`), stored
+    /// for `a` only.
     #[inline(always)]
-    fn full(&mut self, a: usize, b: usize) {
-        if norm2(&sub(&self.pos[a], &self.pos[b])) < self.rc2 {
-            self.classify_full(a, b);
+    fn block_full(&mut self, a: usize, rb: std::ops::Range<usize>) {
+        let n = self.test(a, &rb);
+        for h in 0..n {
+            let k = self.hits[h] as usize;
+            let b = rb.start + k;
+            if b != a {
+                self.classify_full(a, b, self.r2[k]);
+            }
         }
     }
 
     #[inline(always)]
-    fn classify_full(&mut self, a: usize, b: usize) {
+    fn classify_full(&mut self, a: usize, b: usize, r2: Real) {
         let (fi, fj) = (self.flags[a], self.flags[b]);
         let (i, j) = (self.order[a], self.order[b]);
         if fi & OWNED_FLUID != 0 {
             self.out.fluid.push([i, j]);
+            self.sink.fluid_pair(i as usize, j as usize, r2, false);
         } else if fi & OWNED_WALL != 0 && fj & FLUID != 0 {
             self.out.wall.push([i, j]);
         }
     }
-
-    /// All candidates between slot ranges `ra` and `rb` (disjoint cells), stored once. The
-    /// distance test is branch-free: every candidate's slot is written to `hits` and the fill
-    /// pointer advances only on a hit, so the ~85 % misses cost no mispredicted branches.
-    #[inline(always)]
-    fn half_block(
-        &mut self,
-        ra: std::ops::Range<usize>,
-        rb: std::ops::Range<usize>,
-        hits: &mut Vec<u32>,
-    ) {
-        hits.clear();
-        hits.resize(rb.len() + 1, 0);
-        let block = &self.pos[rb.clone()];
-        for a in ra {
-            let xa = self.pos[a];
-            let mut n = 0;
-            for (k, xb) in block.iter().enumerate() {
-                let mut r2 = 0.0;
-                for d in 0..D {
-                    let t = xa[d] - xb[d];
-                    r2 += t * t;
-                }
-                hits[n] = k as u32;
-                n += (r2 < self.rc2) as usize;
-            }
-            for h in 0..n {
-                self.classify(a, rb.start + hits[h] as usize);
-            }
-        }
-    }
-
-    /// Ordered candidates of slot `a` against the range `rb` (which may contain `a`).
-    #[inline(always)]
-    fn full_block(&mut self, a: usize, rb: std::ops::Range<usize>, hits: &mut Vec<u32>) {
-        hits.clear();
-        hits.resize(rb.len() + 1, 0);
-        let xa = self.pos[a];
-        let mut n = 0;
-        for (k, xb) in self.pos[rb.clone()].iter().enumerate() {
-            let mut r2 = 0.0;
-            for d in 0..D {
-                let t = xa[d] - xb[d];
-                r2 += t * t;
-            }
-            hits[n] = k as u32;
-            n += (r2 < self.rc2) as usize;
-        }
-        for h in 0..n {
-            let b = rb.start + hits[h] as usize;
-            if b != a {
-                self.classify_full(a, b);
-            }
-        }
-    }
 }
 
-/// Scratch of the pair build: positions and roles in cell order.
-#[derive(Clone, Debug, Default)]
+/// Scratch of the pair build: positions (one array per axis) and roles in cell order.
+#[derive(Clone, Debug)]
 pub struct PairScratch<const D: usize> {
-    pos: Vec<Vector<D>>,
+    xs: [Vec<Real>; D],
     flags: Vec<u8>,
+    r2: Vec<Real>,
     hits: Vec<u32>,
     /// Particle index of every slot ([`build_boundary_pairs`]).
     order: Vec<u32>,
+    /// Slot ranges of the neighbour rows of the current cell.
+    rows: Vec<std::ops::Range<usize>>,
+    /// Half cell of every particle, first slot of every half cell, and the sort's fill
+    /// pointers ([`FineGrid`]).
+    fine_of: Vec<u32>,
+    fine_start: Vec<u32>,
+    fill: Vec<u32>,
+}
+
+impl<const D: usize> Default for PairScratch<D> {
+    fn default() -> Self {
+        PairScratch {
+            xs: std::array::from_fn(|_| Vec::new()),
+            flags: Vec::new(),
+            r2: Vec::new(),
+            hits: Vec::new(),
+            order: Vec::new(),
+            rows: Vec::new(),
+            fine_of: Vec::new(),
+            fine_start: Vec::new(),
+            fill: Vec::new(),
+        }
+    }
 }
 
 /// Build the pair lists for the current positions and cell list.
@@ -201,51 +278,88 @@ pub fn build_pairs<const D: usize>(
     order: PairOrder,
     symmetric: bool,
 ) {
+    build_pairs_with(
+        out,
+        scratch,
+        pos,
+        flags,
+        cells,
+        grid,
+        stencils,
+        cutoff,
+        order,
+        symmetric,
+        &mut NoSink,
+    );
+}
+
+/// [`build_pairs`] handing every stored fluid pair to `sink` as it is found.
+///
+/// The cube-centred symmetric build (the default) runs on its own cells of half the search
+/// grid's edge (each grid cell split in 2 along every axis, so a cell is ≥ cut-off / 2 wide and
+/// the neighbours of a particle lie within ±2 cells): the candidates of a particle fill
+/// 62.5 half-cells³ in 3D instead of 13.5 grid cells³ (7.8 against 13.5 grid-cell volumes, −42 %;
+/// 2D 12.5 against 4.5 × 4 = 18, −31 %). The positions are gathered into the half cells' order
+/// by a counting sort (the particles' memory order stays the grid's). Cells adjacent along x are
+/// adjacent in that order, so a neighbour row of five cells (x − 2 … x + 2) is one contiguous
+/// slot range, and a particle is tested against 13 ranges in 3D (3 in 2D): its own cell's later
+/// particles with the two +x cells, then the 12 (2) rows of the half neighbourhood.
+#[allow(clippy::too_many_arguments)]
+pub fn build_pairs_with<const D: usize, S: PairSink>(
+    out: &mut PairList,
+    scratch: &mut PairScratch<D>,
+    pos: &[Vector<D>],
+    flags: &[u8],
+    cells: &CellList,
+    grid: &Grid<D>,
+    stencils: &Stencils<D>,
+    cutoff: Real,
+    order: PairOrder,
+    symmetric: bool,
+    sink: &mut S,
+) {
     out.fluid.clear();
     out.wall.clear();
     out.symmetric = symmetric;
-    scratch.pos.clear();
-    scratch
-        .pos
-        .extend(cells.order.iter().map(|&i| pos[i as usize]));
-    scratch.flags.clear();
-    scratch
-        .flags
-        .extend(cells.order.iter().map(|&i| flags[i as usize]));
+    if order == PairOrder::CubeCentred && symmetric {
+        let fine = FineGrid::new(grid);
+        fine.sort(scratch, pos, cells, grid);
+        gather(scratch, pos, flags);
+        let mut b = Builder::<D, S> {
+            xs: std::array::from_fn(|d| scratch.xs[d].as_slice()),
+            flags: &scratch.flags,
+            order: &scratch.order,
+            rc2: cutoff * cutoff,
+            out,
+            sink,
+            r2: &mut scratch.r2,
+            hits: &mut scratch.hits,
+        };
+        fine.traverse(
+            &scratch.fine_start,
+            &stencils.fine_rows,
+            &mut scratch.rows,
+            &mut b,
+        );
+        return;
+    }
+    scratch.order.clear();
+    scratch.order.extend_from_slice(&cells.order);
+    gather(scratch, pos, flags);
     let range = |c: usize| cells.cell_start[c] as usize..cells.cell_start[c + 1] as usize;
-    let mut b = Builder {
-        pos: &scratch.pos,
+    let mut b = Builder::<D, S> {
+        xs: std::array::from_fn(|d| scratch.xs[d].as_slice()),
         flags: &scratch.flags,
-        order: &cells.order,
+        order: &scratch.order,
         rc2: cutoff * cutoff,
         out,
+        sink,
+        r2: &mut scratch.r2,
+        hits: &mut scratch.hits,
     };
     let active = |f: u8| f & (OWNED_FLUID | OWNED_WALL) != 0;
     match (order, symmetric) {
-        (PairOrder::CubeCentred, true) => {
-            for a in 0..grid.cell_count() {
-                let ra = range(a);
-                if ra.is_empty() {
-                    continue;
-                }
-                let ca = grid.coords(a);
-                let a_interior = grid.is_interior(&ca);
-                if a_interior {
-                    for k in ra.clone() {
-                        b.half_block(k..k + 1, k + 1..ra.end, &mut scratch.hits);
-                    }
-                }
-                for o in &stencils.half {
-                    let Some(cb) = grid.offset(&ca, o) else {
-                        continue;
-                    };
-                    if !a_interior && !grid.is_interior(&cb) {
-                        continue;
-                    }
-                    b.half_block(ra.clone(), range(grid.linear(&cb)), &mut scratch.hits);
-                }
-            }
-        }
+        (PairOrder::CubeCentred, true) => unreachable!("the half-cell build above"),
         (PairOrder::CubeCentred, false) => {
             for a in 0..grid.cell_count() {
                 let ca = grid.coords(a);
@@ -260,7 +374,7 @@ pub fn build_pairs<const D: usize>(
                     let rb = range(grid.linear(&cb));
                     for ka in ra.clone() {
                         if active(b.flags[ka]) {
-                            b.full_block(ka, rb.clone(), &mut scratch.hits);
+                            b.block_full(ka, rb.clone());
                         }
                     }
                 }
@@ -273,7 +387,7 @@ pub fn build_pairs<const D: usize>(
                 let ca = grid.coords(a);
                 let a_interior = grid.is_interior(&ca);
                 if a_interior {
-                    b.half_block(ka..ka + 1, ka + 1..range(a).end, &mut scratch.hits);
+                    b.block(ka, ka + 1..range(a).end);
                 }
                 for o in &stencils.half {
                     let Some(cb) = grid.offset(&ca, o) else {
@@ -282,7 +396,7 @@ pub fn build_pairs<const D: usize>(
                     if !a_interior && !grid.is_interior(&cb) {
                         continue;
                     }
-                    b.half_block(ka..ka + 1, range(grid.linear(&cb)), &mut scratch.hits);
+                    b.block(ka, range(grid.linear(&cb)));
                 }
             }
         }
@@ -297,7 +411,179 @@ pub fn build_pairs<const D: usize>(
                     let Some(cb) = grid.offset(&ca, o) else {
                         continue;
                     };
-                    b.full_block(ka, range(grid.linear(&cb)), &mut scratch.hits);
+                    b.block_full(ka, range(grid.linear(&cb)));
+                }
+            }
+        }
+    }
+}
+
+/// Positions and roles of the slots `scratch.order` into the scratch arrays.
+fn gather<const D: usize>(scratch: &mut PairScratch<D>, pos: &[Vector<D>], flags: &[u8]) {
+    for d in 0..D {
+        scratch.xs[d].clear();
+        scratch.xs[d].extend(scratch.order.iter().map(|&i| pos[i as usize][d]));
+    }
+    scratch.flags.clear();
+    scratch
+        .flags
+        .extend(scratch.order.iter().map(|&i| flags[i as usize]));
+}
+
+/// The half cells of the default build: every search-grid cell split in 2 along each axis.
+/// Half-cell coordinate f along an axis lies in grid cell f / 2; the interior half cells are
+/// 2 ..= 2n + 1.
+struct FineGrid<const D: usize> {
+    dims: [usize; D],
+    strides: [usize; D],
+    /// Last interior half cell per axis (2n + 1).
+    last_interior: [usize; D],
+}
+
+impl<const D: usize> FineGrid<D> {
+    fn new(grid: &Grid<D>) -> Self {
+        let dims: [usize; D] = std::array::from_fn(|d| 2 * grid.dims[d]);
+        let mut strides = [1usize; D];
+        for d in 1..D {
+            strides[d] = strides[d - 1] * dims[d - 1];
+        }
+        FineGrid {
+            dims,
+            strides,
+            last_interior: std::array::from_fn(|d| 2 * grid.n[d] + 1),
+        }
+    }
+
+    fn count(&self) -> usize {
+        self.dims.iter().product()
+    }
+
+    /// Counting sort of the particles by half cell into `scratch.order` and
+    /// `scratch.fine_start`. A particle's half cell is the half of its grid cell (from
+    /// `cells.cell_of`, so ghosts stay in the halo cells the halo code put them in) on its
+    /// side of the cell's midpoint.
+    fn sort(
+        &self,
+        scratch: &mut PairScratch<D>,
+        pos: &[Vector<D>],
+        cells: &CellList,
+        grid: &Grid<D>,
+    ) {
+        let n_fine = self.count();
+        let fine_of = &mut scratch.fine_of;
+        fine_of.clear();
+        fine_of.extend(cells.cell_of.iter().zip(pos).map(|(&c, x)| {
+            let c = grid.coords(c as usize);
+            let mut l = 0;
+            for d in 0..D {
+                let mid = grid.lo[d] + (c[d] as Real - 0.5) * grid.cell_size[d];
+                l += (2 * c[d] + (x[d] >= mid) as usize) * self.strides[d];
+            }
+            l as u32
+        }));
+        let start = &mut scratch.fine_start;
+        start.clear();
+        start.resize(n_fine + 1, 0);
+        for &f in fine_of.iter() {
+            start[f as usize + 1] += 1;
+        }
+        for f in 0..n_fine {
+            start[f + 1] += start[f];
+        }
+        scratch.fill.clear();
+        scratch.fill.extend_from_slice(&start[..n_fine]);
+        scratch.order.clear();
+        scratch.order.resize(fine_of.len(), 0);
+        for (i, &f) in fine_of.iter().enumerate() {
+            let slot = &mut scratch.fill[f as usize];
+            scratch.order[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+    }
+
+    fn is_interior(&self, f: &[usize; D]) -> bool {
+        (0..D).all(|d| f[d] >= 2 && f[d] <= self.last_interior[d])
+    }
+
+    /// Every pair of slots in half cells at most 2 apart per axis, once, except pairs of two
+    /// halo particles (ghost–ghost).
+    fn traverse<S: PairSink>(
+        &self,
+        start: &[u32],
+        row_offsets: &[[isize; D]],
+        rows: &mut Vec<std::ops::Range<usize>>,
+        b: &mut Builder<'_, D, S>,
+    ) {
+        let slots = |l0: usize, l1: usize| start[l0] as usize..start[l1 + 1] as usize;
+        let (dx_last, x_first_in, x_last_in) = (self.dims[0] - 1, 2, self.last_interior[0]);
+        for a in 0..self.count() {
+            let ra = start[a] as usize..start[a + 1] as usize;
+            if ra.is_empty() {
+                continue;
+            }
+            let mut fa = [0usize; D];
+            let mut rest = a;
+            for d in 0..D {
+                fa[d] = rest % self.dims[d];
+                rest /= self.dims[d];
+            }
+            let a_interior = self.is_interior(&fa);
+            let rows_interior =
+                |f: &[usize; D]| (1..D).all(|d| f[d] >= 2 && f[d] <= self.last_interior[d]);
+            rows.clear();
+            for o in row_offsets {
+                let mut fb = fa;
+                let mut on_grid = true;
+                for d in 1..D {
+                    let v = fa[d] as isize + o[d];
+                    on_grid &= v >= 0 && v < self.dims[d] as isize;
+                    fb[d] = v as usize;
+                }
+                if !on_grid {
+                    continue;
+                }
+                // From a halo cell only interior cells count.
+                let (x0, x1) = if a_interior {
+                    (fa[0].saturating_sub(2), (fa[0] + 2).min(dx_last))
+                } else if rows_interior(&fb) {
+                    (
+                        fa[0].saturating_sub(2).max(x_first_in),
+                        (fa[0] + 2).min(x_last_in),
+                    )
+                } else {
+                    continue;
+                };
+                if x0 > x1 {
+                    continue;
+                }
+                fb[0] = x0;
+                let l0: usize = (0..D).map(|d| fb[d] * self.strides[d]).sum();
+                let r = slots(l0, l0 + x1 - x0);
+                if !r.is_empty() {
+                    rows.push(r);
+                }
+            }
+            // The own row: the cell's later particles (interior cells), then the +x cells.
+            let (x0, x1) = if a_interior {
+                (fa[0] + 1, (fa[0] + 2).min(dx_last))
+            } else if rows_interior(&fa) {
+                ((fa[0] + 1).max(x_first_in), (fa[0] + 2).min(x_last_in))
+            } else {
+                (1, 0)
+            };
+            let forward = if x0 <= x1 {
+                slots(a + x0 - fa[0], a + x1 - fa[0])
+            } else {
+                ra.end..ra.end
+            };
+            for k in ra.clone() {
+                if a_interior {
+                    b.block(k, k + 1..forward.end.max(ra.end));
+                } else if !forward.is_empty() {
+                    b.block(k, forward.clone());
+                }
+                for r in rows.iter() {
+                    b.block(k, r.clone());
                 }
             }
         }
@@ -326,15 +612,51 @@ pub fn build_boundary_pairs<const D: usize>(
     cutoff: Real,
     fresh: impl Fn(&[usize; D]) -> bool,
 ) {
-    debug_assert!(out.symmetric && scratch.pos.len() == start && cells.order.len() == start);
+    build_boundary_pairs_with(
+        out,
+        scratch,
+        pos,
+        flags,
+        cells,
+        new_cells,
+        start,
+        grid,
+        stencils,
+        cutoff,
+        fresh,
+        &mut NoSink,
+    );
+}
+
+/// [`build_boundary_pairs`] handing every new fluid pair to `sink`.
+#[allow(clippy::too_many_arguments)]
+pub fn build_boundary_pairs_with<const D: usize, S: PairSink>(
+    out: &mut PairList,
+    scratch: &mut PairScratch<D>,
+    pos: &[Vector<D>],
+    flags: &[u8],
+    cells: &CellList,
+    new_cells: &mut CellList,
+    start: usize,
+    grid: &Grid<D>,
+    stencils: &Stencils<D>,
+    cutoff: Real,
+    fresh: impl Fn(&[usize; D]) -> bool,
+    sink: &mut S,
+) {
+    debug_assert!(out.symmetric && cells.order.len() == start);
     new_cells.cell_of.clear();
     new_cells.cell_of.extend_from_slice(&cells.cell_of[start..]);
     new_cells.build(grid.cell_count());
+    // The interior build left the slots in half-cell order: back to the grid's.
     scratch.order.clear();
     scratch.order.extend_from_slice(&cells.order);
+    gather(scratch, pos, flags);
     for &k in &new_cells.order {
         let i = start + k as usize;
-        scratch.pos.push(pos[i]);
+        for d in 0..D {
+            scratch.xs[d].push(pos[i][d]);
+        }
         scratch.flags.push(flags[i]);
         scratch.order.push(i as u32);
     }
@@ -346,12 +668,15 @@ pub fn build_boundary_pairs<const D: usize>(
             old
         }
     };
-    let mut b = Builder {
-        pos: &scratch.pos,
+    let mut b = Builder::<D, S> {
+        xs: std::array::from_fn(|d| scratch.xs[d].as_slice()),
         flags: &scratch.flags,
         order: &scratch.order,
         rc2: cutoff * cutoff,
         out,
+        sink,
+        r2: &mut scratch.r2,
+        hits: &mut scratch.hits,
     };
     for a in 0..grid.cell_count() {
         let ra = range(a);
@@ -370,7 +695,10 @@ pub fn build_boundary_pairs<const D: usize>(
                 continue;
             }
             if a_fresh || (!b_interior && fresh(&cb)) {
-                b.half_block(ra.clone(), range(grid.linear(&cb)), &mut scratch.hits);
+                let rb = range(grid.linear(&cb));
+                for k in ra.clone() {
+                    b.block(k, rb.clone());
+                }
             }
         }
     }
@@ -383,25 +711,103 @@ pub fn brute_force_pairs<const D: usize>(
     cutoff: Real,
     symmetric: bool,
 ) -> PairList {
-    let mut out = PairList::default();
-    let identity: Vec<u32> = (0..pos.len() as u32).collect();
-    let mut b = Builder {
-        pos,
-        flags,
-        order: &identity,
-        rc2: cutoff * cutoff,
-        out: &mut out,
+    let mut out = PairList {
+        symmetric,
+        ..Default::default()
     };
     let n = pos.len();
     for i in 0..n {
         for j in 0..n {
-            if symmetric && j > i {
-                b.half(i, j);
-            } else if !symmetric && i != j && flags[i] & (OWNED_FLUID | OWNED_WALL) != 0 {
-                b.full(i, j);
+            if i == j || norm2(&sub(&pos[i], &pos[j])) >= cutoff * cutoff {
+                continue;
+            }
+            let (fi, fj) = (flags[i], flags[j]);
+            let (pi, pj) = (i as u32, j as u32);
+            if symmetric {
+                if j < i {
+                    continue;
+                }
+                if (fi | fj) & OWNED_FLUID != 0 {
+                    out.fluid.push([pi, pj]);
+                }
+                if fi & OWNED_WALL != 0 && fj & FLUID != 0 {
+                    out.wall.push([pi, pj]);
+                } else if fj & OWNED_WALL != 0 && fi & FLUID != 0 {
+                    out.wall.push([pj, pi]);
+                }
+            } else if fi & OWNED_FLUID != 0 {
+                out.fluid.push([pi, pj]);
+            } else if fi & OWNED_WALL != 0 && fj & FLUID != 0 {
+                out.wall.push([pi, pj]);
             }
         }
     }
-    out.symmetric = symmetric;
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cells::Compactor;
+    use crate::halo::add_periodic_ghosts;
+    use crate::kernel::Wendland;
+    use crate::particles::{Particles, Phase, PhaseKind};
+    use crate::physics::density::number_density;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// σ summed while the pairs are found is bitwise σ of the density pass over the same list
+    /// (3D periodic box, so ghosts and halo cells are in play).
+    #[test]
+    fn density_fused_into_the_build_equals_the_density_pass() {
+        let liquid = Phase {
+            name: "liquid".into(),
+            kind: PhaseKind::Liquid,
+            rest_density: 1000.0,
+            viscosity: 1e-3,
+            gamma: 7.0,
+            sound_speed: 10.0,
+            artificial_viscosity: 0.0,
+        };
+        let phases = PhaseTable {
+            phases: vec![Phase::unused(), liquid],
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut parts = Particles::<3>::default();
+        for k in 0..3000 {
+            let x = std::array::from_fn(|_| rng.gen_range(0.0..1.0));
+            parts.push(x, [0.0; 3], 1.0, 1, k);
+        }
+        let kernel: Wendland = Kernel::<3>::new(0.06);
+        let cutoff = Kernel::<3>::cutoff(&kernel);
+        let grid = Grid::new([0.0; 3], [1.0; 3], [true; 3], cutoff);
+        let mut cells = CellList::default();
+        Compactor::default().compact(&mut parts, &grid, true, &mut cells);
+        add_periodic_ghosts(&mut parts, &grid, &mut cells);
+        cells.build(grid.cell_count());
+        let mut flags = Vec::new();
+        role_flags(&parts, &phases, &mut flags);
+        let mut sigma = vec![Kernel::<3>::w(&kernel, 0.0); parts.len()];
+        let mut list = PairList::default();
+        build_pairs_with(
+            &mut list,
+            &mut PairScratch::default(),
+            &parts.pos,
+            &flags,
+            &cells,
+            &grid,
+            &Stencils::default(),
+            cutoff,
+            PairOrder::CubeCentred,
+            true,
+            &mut DensitySink::<3, Wendland> {
+                kernel: &kernel,
+                sigma: &mut sigma,
+            },
+        );
+        assert!(list.fluid.len() > 10 * parts.n_real);
+        let mut twin = vec![0.0; parts.len()];
+        number_density(&kernel, &list, &parts.pos, &mut twin);
+        assert_eq!(sigma, twin);
+    }
 }

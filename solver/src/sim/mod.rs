@@ -4,8 +4,9 @@
 //!
 //! 1. Δt from the current state; v += ½Δt a; x += Δt v (owned fluid only, walls are fixed);
 //! 2. wrap periodic axes, stop on particles that left the box;
-//! 3. compaction into cell order, periodic ghosts, cell list, pair lists;
-//! 4. σ, EOS, ghost refresh, wall boundary condition, ghost refresh, forces → a, particle
+//! 3. compaction into cell order, periodic ghosts, cell list, pair lists with σ (each pair's
+//!    kernel value is added as the pair is found, [`crate::pairs::DensitySink`]);
+//! 4. EOS, ghost refresh, wall boundary condition, ghost refresh, forces → a, particle
 //!    shifting of the positions (when enabled; [`crate::physics::shifting`]);
 //! 5. v += ½Δt a.
 //!
@@ -25,11 +26,10 @@ use crate::halo::{add_periodic_ghosts, add_periodic_ghosts_from};
 use crate::kernel::Kernel;
 use crate::math::{norm, norm2, Real, Vector};
 use crate::pairs::{
-    build_boundary_pairs, build_pairs, role_flags, PairList, PairOrder, PairScratch, Stencils,
-    FLUID, OWNED_FLUID, OWNED_WALL,
+    build_boundary_pairs_with, build_pairs_with, role_flags, DensitySink, PairList, PairOrder,
+    PairScratch, Stencils, FLUID, OWNED_FLUID, OWNED_WALL,
 };
 use crate::particles::{Particles, PhaseTable};
-use crate::physics::density::{add_number_density, number_density};
 use crate::physics::eos::{tait_table, Tait};
 use crate::physics::forces::{add_pair_forces, pair_viscosity_table, ForceFactors};
 use crate::physics::shifting::{consistency_sums, shift};
@@ -426,7 +426,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         Ok(())
     }
 
-    /// Ghosts, cell list, pair lists and σ in one piece (serial runs, and parallel runs with
+    /// Ghosts, cell list, pair lists and σ (summed while the pairs are found) in one piece (serial runs, and parallel runs with
     /// the pair switches off their default): the remote ghosts arrive first.
     fn neighbours_whole(&mut self) {
         let ws = &mut self.ws;
@@ -439,7 +439,8 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         self.timers.stop(TimerPhase::CellList, t0);
 
         let t0 = self.timers.start();
-        build_pairs(
+        parts.sigma.fill(self.kernel.w(0.0));
+        build_pairs_with(
             &mut ws.pairs,
             &mut ws.pair_scratch,
             &parts.pos,
@@ -450,12 +451,13 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             self.kernel.cutoff(),
             self.switches.pairs,
             self.switches.symmetric,
+            &mut DensitySink {
+                kernel: &self.kernel,
+                sigma: &mut parts.sigma,
+            },
         );
-        self.timers.stop(TimerPhase::Pairs, t0);
-        let t0 = self.timers.start();
-        number_density(&self.kernel, &ws.pairs, &parts.pos, &mut parts.sigma);
         ws.interior_pairs = 0;
-        self.timers.stop(TimerPhase::Density, t0);
+        self.timers.stop(TimerPhase::Pairs, t0);
     }
 
     /// The same for a parallel run, split so the halo messages overlap the interior: while
@@ -482,7 +484,8 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 role_flags(parts, phases, &mut ws.flags);
                 timers.stop(TimerPhase::CellList, t0);
                 let t0 = timers.start();
-                build_pairs(
+                parts.sigma.fill(kernel.w(0.0));
+                build_pairs_with(
                     &mut ws.pairs,
                     &mut ws.pair_scratch,
                     &parts.pos,
@@ -493,11 +496,12 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                     cutoff,
                     PairOrder::CubeCentred,
                     true,
+                    &mut DensitySink {
+                        kernel,
+                        sigma: &mut parts.sigma,
+                    },
                 );
                 timers.stop(TimerPhase::Pairs, t0);
-                let t0 = timers.start();
-                number_density(kernel, &ws.pairs, &parts.pos, &mut parts.sigma);
-                timers.stop(TimerPhase::Density, t0);
             },
         );
         let parts = &mut self.parts;
@@ -516,7 +520,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let fresh = |c: &[usize; D]| {
             (0..D).any(|d| !grid.periodic[d] && (c[d] == 0 || c[d] == grid.n[d] + 1))
         };
-        build_boundary_pairs(
+        build_boundary_pairs_with(
             &mut ws.pairs,
             &mut ws.pair_scratch,
             &parts.pos,
@@ -528,17 +532,12 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             stencils,
             cutoff,
             fresh,
+            &mut DensitySink {
+                kernel,
+                sigma: &mut parts.sigma,
+            },
         );
         timers.stop(TimerPhase::Pairs, t0);
-        let t0 = timers.start();
-        add_number_density(
-            kernel,
-            &ws.pairs.fluid[interior..],
-            true,
-            &parts.pos,
-            &mut parts.sigma,
-        );
-        timers.stop(TimerPhase::Density, t0);
     }
 
     /// Move the owned fluid particles by their shifts over a step `dt` (after the forces of the
