@@ -215,6 +215,19 @@ pub fn simulation_from_case<const D: usize, K: Kernel<D>>(
     );
     sim.surface = surface;
     sim.boundaries = crate::boundaries::PermeableBoundaries::new(case);
+    sim.forcing = case
+        .forcing_slots()
+        .zip(case.forcing.as_ref())
+        .map(|((d, r), f)| {
+            let u = case.vector(&f.velocity);
+            crate::physics::forcing::Forcing::new(
+                d,
+                r,
+                std::array::from_fn(|k| u[k]),
+                f.frame == crate::case::forcing::FrameChoice::Reference,
+                f.relaxation_steps,
+            )
+        });
     Ok(sim)
 }
 

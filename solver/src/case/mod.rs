@@ -31,11 +31,14 @@
 //!   `physics.capillary_length`) and their choices are documented in [`multiphase`]; the
 //!   `circle` shape and the `strain` and `profile` initial velocities serve the droplet and
 //!   channel cases.
+//! - The `[forcing]` table (a phase's mean velocity held at a target, relative to another phase
+//!   and in its frame) is documented in [`forcing`].
 
 // `!(x > 0.0)` is deliberate in value checks: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 mod domain;
+pub mod forcing;
 pub mod geometry;
 pub mod multiphase;
 
@@ -318,6 +321,7 @@ pub struct Case {
     pub outlets: Vec<multiphase::OutletSpec>,
     #[serde(default)]
     pub parallel: crate::parallel::ParallelSpec,
+    pub forcing: Option<forcing::ForcingSpec>,
     /// The file text (stored in every output file), and where it came from.
     #[serde(skip)]
     pub source_text: String,
@@ -580,7 +584,8 @@ impl Case {
                 }
             }
         }
-        self.check_multiphase()
+        self.check_multiphase()?;
+        self.check_forcing()
     }
 }
 

@@ -1,12 +1,13 @@
 //! The physics passes of a step (DESIGN.md §3), each a loop over the pair lists or the particles:
 //! number density ([`density`]), equation of state ([`eos`]), the generalized wall boundary
 //! condition ([`walls`]), momentum ([`forces`]), the particle shifting that keeps the
-//! distribution regular ([`shifting`]), surface tension and wetting ([`surface_tension`]) and
-//! the time-step limits ([`timestep`]).
+//! distribution regular ([`shifting`]), surface tension and wetting ([`surface_tension`]), the
+//! mean-velocity forcing of a phase ([`forcing`]) and the time-step limits ([`timestep`]).
 
 pub mod density;
 pub mod eos;
 pub mod forces;
+pub mod forcing;
 pub mod shifting;
 pub mod surface_tension;
 pub mod timestep;

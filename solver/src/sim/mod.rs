@@ -5,8 +5,9 @@
 //! 1. Δt from the current state; v += ½Δt a; x += Δt v (owned fluid only, walls are fixed);
 //! 2. wrap periodic axes, stop on particles that left the box;
 //! 3. compaction into cell order, periodic ghosts, cell list, pair lists;
-//! 4. σ, EOS, ghost refresh, wall boundary condition, ghost refresh, forces → a, particle
-//!    shifting of the positions (when enabled; [`crate::physics::shifting`]);
+//! 4. σ, EOS, ghost refresh, wall boundary condition, ghost refresh, forces → a, the
+//!    mean-velocity forcing of a phase (when the case has one; [`crate::physics::forcing`]),
+//!    particle shifting of the positions (when enabled; [`crate::physics::shifting`]);
 //! 5. v += ½Δt a.
 //!
 //! The state after a step is exactly (x, v, a, m, phase, id, t, step), all of which an output
@@ -32,6 +33,7 @@ use crate::particles::{Particles, PhaseTable};
 use crate::physics::density::{add_number_density, number_density};
 use crate::physics::eos::{tait_table, Tait};
 use crate::physics::forces::{add_pair_forces, pair_viscosity_table, ForceFactors};
+use crate::physics::forcing::Forcing;
 use crate::physics::shifting::{consistency_sums, shift};
 use crate::physics::surface_tension::SurfaceTension;
 use crate::physics::timestep::{time_step, Limit, TimeStepFactors};
@@ -108,6 +110,8 @@ pub struct Simulation<const D: usize, K: Kernel<D>> {
     pub surface: SurfaceTension<D>,
     /// Inlet and outlet buffers (inactive unless the case has some).
     pub boundaries: PermeableBoundaries<D>,
+    /// The mean-velocity forcing of a phase (none unless the case has a `[forcing]` table).
+    pub forcing: Option<Forcing<D>>,
     tait: Vec<Tait>,
     eta_pair: Vec<Real>,
     stencils: Stencils<D>,
@@ -146,6 +150,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             timers: Timers::default(),
             surface: SurfaceTension::default(),
             boundaries: PermeableBoundaries::default(),
+            forcing: None,
             tait,
             eta_pair,
             stencils: Stencils::default(),
@@ -403,6 +408,19 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             } else {
                 parts.acc[i] = [0.0; D];
             }
+        }
+        if let Some(f) = self.forcing.as_mut() {
+            let n = parts.n_real;
+            let flags = &ws.flags;
+            f.apply(
+                dt,
+                &parts.phase[..n],
+                &parts.mass[..n],
+                &parts.vel[..n],
+                &mut parts.acc[..n],
+                |i| flags[i] & OWNED_FLUID != 0,
+                self.par.as_ref().map(|ex| ex.world()),
+            );
         }
         if self.boundaries.is_active() {
             self.boundaries.prescribe(
