@@ -9,9 +9,34 @@
 //!   becomes an ordinary fluid particle (counted as *in*) and a new buffer particle of the same
 //!   phase and mass is spawned one buffer length upstream (the length is a whole number of dx,
 //!   so the lattice continues seamlessly), with a fresh particle id.
-//!   Its pressure is extrapolated from the fluid next to the face (zero gradient,
-//!   [`face`]): with the pressure of its lattice instead, the fluid behind the face had to
-//!   carry the whole pressure drop of the channel as a jump against the buffer.
+//!   Its pressure is extrapolated from the fluid of its own phase next to the face (zero
+//!   gradient, [`face`]): with the pressure of its lattice instead, the fluid behind the face
+//!   had to carry the whole pressure drop of the channel as a jump against the buffer. The
+//!   bins are per phase because a gas buffer row next to a liquid film otherwise read the
+//!   liquid's pressure noise (±10 kPa against the gas's ±0.5 kPa) into particles 770× lighter.
+//! - **Relaxation zone.** Fluid within `relaxation_length` (default: the buffer length) past
+//!   the inlet face, beside the box, gets the extra acceleration w (u_in − v) c / L, with the
+//!   prescribed velocity u_in (profile speed along the flow, zero across it), its phase's sound
+//!   speed c, the zone length L and the weight w = (1 − d/L)² at the distance d past the face:
+//!   the relaxation rate falls from c/L (one acoustic crossing of the zone; 4e5 s⁻¹ for a
+//!   liquid at 50 m/s and L = 0.12 mm, so Δt·rate ≈ 0.01–0.04 and the explicit kick is stable)
+//!   at the face to zero at its end. This is the relaxation (generation/absorption) zone of
+//!   wave makers (e.g. Altomare et al. 2017, DualSPHysics) applied to an inlet: without it the
+//!   buffer is a rigid, velocity-driven lattice that the fluid behind the face can only strike.
+//!   Measured on the prefilmer's film inlet (a 2.2 mm × 1.1 mm cut of the coarse atomizer,
+//!   dx = 20 µm, 80 µm film at 0.617 m/s under a 50 m/s air layer, one rank): the film's
+//!   acoustic noise grows everywhere (liquid pressure s.d. 3 kPa at 0.1 ms, 4.5 kPa at 0.5 ms
+//!   against the background pressure of 5 kPa), so the liquid goes into tension (−10 to
+//!   −90 kPa) and the tensile instability pulls it together; in the interior the particles
+//!   separate again, but next to the face the fluid was pulled onto the buffer rows (whose
+//!   extrapolated pressure was just as negative, −42 kPa at the wall row) and the run blew up
+//!   on a buffer particle of the wall row at t = 6.37e-4 s (the full coarse atomizer: 6.6e-4 s).
+//!   Buffer pressures from the face mean (3.9e-4 s), floored at the background pressure
+//!   (4.2e-4 s), or from the buffer's own summation (7.0e-4 s), per-phase bins alone
+//!   (6.45e-4 s), a background pressure of 20 kPa (the air blew up at 2.0e-4 s), particle
+//!   shifting (1.8e-4 s) and an artificial viscosity α = 0.02 (8.8e-4 s) did not cure it; with
+//!   the relaxation zone the cut ran to its end time 1.2e-3 s, the noise next to the face
+//!   dropping from 0.07–0.10 to 0.02–0.03 m/s (rms transverse velocity within 0.1 mm).
 //! - **Outlet.** A buffer box downstream of the outlet face. Particles inside have a prescribed
 //!   pressure (`pressure`, default the background pressure) and the velocity extrapolated from
 //!   the fluid next to the face (zero gradient), and zero acceleration; they are deleted
@@ -165,16 +190,27 @@ struct Inlet<const D: usize> {
     profile: Profile,
     /// Buffer length along the flow direction.
     length: Real,
-    /// The fluid just downstream of the inlet face.
-    bins: FaceBins<D>,
+    /// Length of the relaxation zone past the face (0: none).
+    relaxation: Real,
+    /// The fluid just downstream of the inlet face, one set of bins per phase slot.
+    bins: Vec<FaceBins<D>>,
+}
+
+impl<const D: usize> Inlet<D> {
+    /// The prescribed velocity at `x`: the profile speed along the flow direction.
+    fn velocity(&self, x: &Vector<D>) -> Vector<D> {
+        let mut v = [0.0; D];
+        v[self.buffer.direction.axis] = self.profile.speed(x) * self.buffer.sign();
+        v
+    }
 }
 
 #[derive(Clone, Debug)]
 struct Outlet<const D: usize> {
     buffer: Buffer<D>,
     pressure: Real,
-    /// The fluid just upstream of the outlet face.
-    bins: FaceBins<D>,
+    /// The fluid just upstream of the outlet face, one set of bins per phase slot.
+    bins: Vec<FaceBins<D>>,
 }
 
 /// The inlets and outlets of a case and their running counts.
@@ -197,6 +233,11 @@ pub struct PermeableBoundaries<const D: usize> {
 impl<const D: usize> PermeableBoundaries<D> {
     /// The boundaries of `case`.
     pub fn new(case: &Case) -> Self {
+        // Phase slots 0 gas, 1 liquid, 2 wall, further phases from 3 on (DESIGN.md §2).
+        let slots = case.phases.len().max(2) + 1;
+        let per_phase = |lo: &Vector<D>, hi: &Vector<D>, axis: usize| {
+            vec![FaceBins::new(lo, hi, axis, case.dx); slots]
+        };
         let inlets = case
             .inlets
             .iter()
@@ -205,7 +246,7 @@ impl<const D: usize> PermeableBoundaries<D> {
                 let length = ((s.max[a] - s.min[a]) / case.dx).round() * case.dx;
                 let (lo, hi) = (from_slice(&s.min), from_slice(&s.max));
                 Inlet {
-                    bins: FaceBins::new(&lo, &hi, a, case.dx),
+                    bins: per_phase(&lo, &hi, a),
                     buffer: Buffer {
                         lo,
                         hi,
@@ -219,6 +260,7 @@ impl<const D: usize> PermeableBoundaries<D> {
                         },
                     },
                     length,
+                    relaxation: s.relaxation_length.unwrap_or(length),
                 }
             })
             .collect();
@@ -228,7 +270,7 @@ impl<const D: usize> PermeableBoundaries<D> {
             .map(|s: &OutletSpec| {
                 let (lo, hi) = (from_slice(&s.min), from_slice(&s.max));
                 Outlet {
-                    bins: FaceBins::new(&lo, &hi, s.direction.axis, case.dx),
+                    bins: per_phase(&lo, &hi, s.direction.axis),
                     buffer: Buffer {
                         lo,
                         hi,
@@ -274,6 +316,18 @@ impl<const D: usize> PermeableBoundaries<D> {
         !(self.inlets.is_empty() && self.outlets.is_empty())
     }
 
+    /// The inlet whose relaxation zone holds `x`, and the weight (1 − d/L)² there at the
+    /// distance d past its face (zone length L).
+    fn relaxation_of(&self, x: &Vector<D>) -> Option<(&Inlet<D>, Real)> {
+        self.inlets.iter().find_map(|inlet| {
+            let d = inlet.buffer.past_face(x);
+            (inlet.buffer.beside(x) && d > 0.0 && d < inlet.relaxation).then(|| {
+                let r = 1.0 - d / inlet.relaxation;
+                (inlet, r * r)
+            })
+        })
+    }
+
     fn inlet_of(&self, x: &Vector<D>) -> Option<&Inlet<D>> {
         self.inlets.iter().find(|b| b.buffer.contains(x))
     }
@@ -300,10 +354,10 @@ impl<const D: usize> PermeableBoundaries<D> {
         world: Option<&SimpleCommunicator>,
         set_velocity: bool,
     ) {
-        for b in self.inlets.iter_mut().map(|i| &mut i.bins) {
+        for b in self.inlets.iter_mut().flat_map(|i| &mut i.bins) {
             b.clear();
         }
-        for b in self.outlets.iter_mut().map(|o| &mut o.bins) {
+        for b in self.outlets.iter_mut().flat_map(|o| &mut o.bins) {
             b.clear();
         }
         let slab = self.slab;
@@ -312,25 +366,25 @@ impl<const D: usize> PermeableBoundaries<D> {
             if !phases.get(parts.phase[i]).is_fluid() || self.in_buffer(&x) {
                 continue;
             }
-            let (p, v) = (parts.p[i], parts.vel[i]);
+            let (p, v, ph) = (parts.p[i], parts.vel[i], parts.phase[i] as usize);
             let next = |d: Real| d > 0.0 && d <= slab;
             for inlet in &mut self.inlets {
                 if inlet.buffer.beside(&x) && next(inlet.buffer.past_face(&x)) {
-                    inlet.bins.add(&x, p, &v);
+                    inlet.bins[ph].add(&x, p, &v);
                 }
             }
             for outlet in &mut self.outlets {
                 if outlet.buffer.beside(&x) && next(outlet.buffer.ahead_of_face(&x)) {
-                    outlet.bins.add(&x, p, &v);
+                    outlet.bins[ph].add(&x, p, &v);
                 }
             }
         }
         if let Some(world) = world {
             self.scratch.clear();
-            for b in self.inlets.iter().map(|i| &i.bins) {
+            for b in self.inlets.iter().flat_map(|i| &i.bins) {
                 self.scratch.extend_from_slice(&b.sums);
             }
-            for b in self.outlets.iter().map(|o| &o.bins) {
+            for b in self.outlets.iter().flat_map(|o| &o.bins) {
                 self.scratch.extend_from_slice(&b.sums);
             }
             let mut global = vec![0.0; self.scratch.len()];
@@ -339,8 +393,8 @@ impl<const D: usize> PermeableBoundaries<D> {
             let bins = self
                 .inlets
                 .iter_mut()
-                .map(|i| &mut i.bins)
-                .chain(self.outlets.iter_mut().map(|o| &mut o.bins));
+                .flat_map(|i| &mut i.bins)
+                .chain(self.outlets.iter_mut().flat_map(|o| &mut o.bins));
             for b in bins {
                 let n = b.sums.len();
                 b.sums.copy_from_slice(&global[k..k + n]);
@@ -351,15 +405,15 @@ impl<const D: usize> PermeableBoundaries<D> {
             if !phases.get(parts.phase[i]).is_fluid() {
                 continue;
             }
-            let x = parts.pos[i];
+            let (x, ph) = (parts.pos[i], parts.phase[i] as usize);
             if let Some(inlet) = self.inlet_of(&x) {
-                if let Some((p, _)) = inlet.bins.value(&x) {
+                if let Some((p, _)) = inlet.bins[ph].value(&x) {
                     parts.p[i] = p;
                 }
             } else if let Some(outlet) = self.outlets.iter().find(|o| o.buffer.contains(&x)) {
                 parts.p[i] = outlet.pressure;
                 if set_velocity {
-                    if let Some((_, v)) = outlet.bins.value(&x) {
+                    if let Some((_, v)) = outlet.bins[ph].value(&x) {
                         parts.vel[i] = v;
                     }
                 }
@@ -379,16 +433,21 @@ impl<const D: usize> PermeableBoundaries<D> {
         n_real: usize,
     ) {
         for i in 0..n_real {
-            if !phases.get(phase[i]).is_fluid() {
+            let ph = phases.get(phase[i]);
+            if !ph.is_fluid() {
                 continue;
             }
             if let Some(inlet) = self.inlet_of(&pos[i]) {
-                let u = inlet.profile.speed(&pos[i]) * inlet.buffer.sign();
-                vel[i] = [0.0; D];
-                vel[i][inlet.buffer.direction.axis] = u;
+                vel[i] = inlet.velocity(&pos[i]);
                 acc[i] = [0.0; D];
             } else if self.outlets.iter().any(|o| o.buffer.contains(&pos[i])) {
                 acc[i] = [0.0; D];
+            } else if let Some((inlet, w)) = self.relaxation_of(&pos[i]) {
+                let rate = w * ph.sound_speed / inlet.relaxation;
+                let target = inlet.velocity(&pos[i]);
+                for d in 0..D {
+                    acc[i][d] += rate * (target[d] - vel[i][d]);
+                }
             }
         }
     }

@@ -17,6 +17,8 @@
 //! velocity = 1.0                   # constant speed …
 //! profile = [[0.0, 0.0], [0.5, 1.0]]   # … or (transverse position, speed) points, linear
 //! profile_axis = 1                 # transverse axis of the profile (default: the next axis)
+//! relaxation_length = 0.1          # fluid this far past the face relaxes towards the inlet
+//!                                  # velocity (default: the buffer length; 0: off)
 //!
 //! [[outlet]]                       # buffer box downstream of the outlet face
 //! min = [1.0, 0.0]
@@ -109,6 +111,9 @@ pub struct InletSpec {
     #[serde(default)]
     pub profile: Vec<[Real; 2]>,
     pub profile_axis: Option<usize>,
+    /// Length of the relaxation zone downstream of the face (default: the buffer length; 0
+    /// turns it off).
+    pub relaxation_length: Option<Real>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -327,6 +332,14 @@ impl Case {
                 ));
             }
             self.check_buffer_length(&key, length)?;
+            if let Some(l) = inlet.relaxation_length {
+                if !(l >= 0.0 && l.is_finite()) {
+                    return Err(self.invalid(
+                        format!("{key}.relaxation_length"),
+                        "must be a finite length ≥ 0",
+                    ));
+                }
+            }
         }
         for (k, outlet) in self.outlets.iter().enumerate() {
             let key = format!("outlet[{k}]");
