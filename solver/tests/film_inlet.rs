@@ -130,7 +130,7 @@ fn run(relaxation_length: Option<f64>) -> FaceFlow {
     let (mut sum, mut samples, mut backflow) = (0.0, 0, 0);
     while sim.time < END_TIME {
         sim.step().unwrap();
-        if sim.time < 2e-5 || sim.step % 20 != 0 {
+        if sim.time < 2e-5 || !sim.step.is_multiple_of(20) {
             continue;
         }
         let p = &sim.parts;
