@@ -10,9 +10,11 @@
 //! - The default build (cube-centred, symmetric) runs on half cells of the search grid, walked
 //!   as contiguous rows along x ([`build_pairs_with`]), and can hand each pair to a
 //!   [`PairSink`] as it is found: the solver sums σ there ([`DensitySink`]), so the density needs
-//!   no pass of its own. Measured with callgrind on `sph-solve bench --quick --only two-phase
-//!   --dim 3` (24³, 12 force evaluations): pair build + density 2.06e9 → 1.50e9 instructions,
-//!   the whole run 3.55e9 → 2.99e9.
+//!   no pass of its own. Each particle skips the parts of its rows beyond the cut-off. Measured
+//!   with callgrind on `sph-solve bench --quick --only two-phase --dim 3` (24³, 12 force
+//!   evaluations): candidates tested 5.4e7 → 1.8e7 for 7.2e6 pairs; pair build + density
+//!   2.06e9 → 1.34e9 instructions (cell-pair build → half-cell rows with fused σ 1.50e9 →
+//!   trimmed rows 1.34e9).
 //!
 //! Two lists come out: `fluid` (pairs with at least one owned fluid particle: density and forces)
 //! and `wall` (`[wall, fluid]` with an owned wall particle: the wall boundary condition).
@@ -240,8 +242,8 @@ pub struct PairScratch<const D: usize> {
     hits: Vec<u32>,
     /// Particle index of every slot ([`build_boundary_pairs`]).
     order: Vec<u32>,
-    /// Slot ranges of the neighbour rows of the current cell.
-    rows: Vec<std::ops::Range<usize>>,
+    /// The neighbour rows of the current half cell.
+    rows: Vec<Row<D>>,
     /// Half cell of every particle, first slot of every half cell, and the sort's fill
     /// pointers ([`FineGrid`]).
     fine_of: Vec<u32>,
@@ -438,6 +440,22 @@ struct FineGrid<const D: usize> {
     strides: [usize; D],
     /// Last interior half cell per axis (2n + 1).
     last_interior: [usize; D],
+    /// Lower corner of half cell 0 and the half-cell edge: half cell f spans
+    /// [origin + f s, origin + (f + 1) s] along each axis.
+    origin: Vector<D>,
+    edge: Vector<D>,
+}
+
+/// One neighbour row of the current half cell: its cells x + m for m in `lo..=hi` (of −2 … 2)
+/// start at slot `start[base + m]`; `plane` and `side` give its distance from a point along the
+/// other axes (`side[d] (plane[d] − x[d])`, clamped at 0; `side` 0 for the cell's own row).
+#[derive(Clone, Debug)]
+pub struct Row<const D: usize> {
+    base: usize,
+    lo: isize,
+    hi: isize,
+    plane: Vector<D>,
+    side: Vector<D>,
 }
 
 impl<const D: usize> FineGrid<D> {
@@ -447,10 +465,13 @@ impl<const D: usize> FineGrid<D> {
         for d in 1..D {
             strides[d] = strides[d - 1] * dims[d - 1];
         }
+        let edge: Vector<D> = std::array::from_fn(|d| 0.5 * grid.cell_size[d]);
         FineGrid {
             dims,
             strides,
             last_interior: std::array::from_fn(|d| 2 * grid.n[d] + 1),
+            origin: std::array::from_fn(|d| grid.lo[d] - 2.0 * edge[d]),
+            edge,
         }
     }
 
@@ -506,16 +527,24 @@ impl<const D: usize> FineGrid<D> {
     }
 
     /// Every pair of slots in half cells at most 2 apart per axis, once, except pairs of two
-    /// halo particles (ghost–ghost).
+    /// halo particles (ghost–ghost), tested for the cut-off.
+    ///
+    /// Each particle skips the rows, and trims the ends of the rows, that lie entirely beyond
+    /// the cut-off from it (its distance to a row's cells along every axis is known from the
+    /// half-cell bounds): in 3D about a fifth of the rows of the corners and a third of the outer
+    /// cells drop out. The test keeps a relative margin of 1e-9 on r_c², so a pair within the
+    /// cut-off is never skipped by the rounding of the bounds; the pairs stored are exactly those
+    /// of the untrimmed rows.
     fn traverse<S: PairSink>(
         &self,
         start: &[u32],
         row_offsets: &[[isize; D]],
-        rows: &mut Vec<std::ops::Range<usize>>,
+        rows: &mut Vec<Row<D>>,
         b: &mut Builder<'_, D, S>,
     ) {
-        let slots = |l0: usize, l1: usize| start[l0] as usize..start[l1 + 1] as usize;
-        let (dx_last, x_first_in, x_last_in) = (self.dims[0] - 1, 2, self.last_interior[0]);
+        let (dx_last, x_last_in) = (self.dims[0] as isize - 1, self.last_interior[0] as isize);
+        let rc2 = b.rc2 * (1.0 + 1e-9);
+        let s0 = self.edge[0];
         for a in 0..self.count() {
             let ra = start[a] as usize..start[a + 1] as usize;
             if ra.is_empty() {
@@ -530,6 +559,14 @@ impl<const D: usize> FineGrid<D> {
             let a_interior = self.is_interior(&fa);
             let rows_interior =
                 |f: &[usize; D]| (1..D).all(|d| f[d] >= 2 && f[d] <= self.last_interior[d]);
+            let fx = fa[0] as isize;
+            // The x cells a row may hold: all from an interior cell, only interior ones from a
+            // halo cell (ghost–ghost pairs are not needed).
+            let (m_lo, m_hi) = if a_interior {
+                ((-fx).max(-2), (dx_last - fx).min(2))
+            } else {
+                ((2 - fx).max(-2), (x_last_in - fx).min(2))
+            };
             rows.clear();
             for o in row_offsets {
                 let mut fb = fa;
@@ -539,51 +576,80 @@ impl<const D: usize> FineGrid<D> {
                     on_grid &= v >= 0 && v < self.dims[d] as isize;
                     fb[d] = v as usize;
                 }
-                if !on_grid {
+                if !on_grid || (!a_interior && !rows_interior(&fb)) || m_lo > m_hi {
                     continue;
                 }
-                // From a halo cell only interior cells count.
-                let (x0, x1) = if a_interior {
-                    (fa[0].saturating_sub(2), (fa[0] + 2).min(dx_last))
-                } else if rows_interior(&fb) {
-                    (
-                        fa[0].saturating_sub(2).max(x_first_in),
-                        (fa[0] + 2).min(x_last_in),
-                    )
-                } else {
-                    continue;
-                };
-                if x0 > x1 {
-                    continue;
+                let base: usize = (0..D).map(|d| fb[d] * self.strides[d]).sum();
+                let mut plane = [0.0; D];
+                let mut side = [0.0; D];
+                for d in 1..D {
+                    let lower = self.origin[d] + fa[d] as Real * self.edge[d];
+                    if o[d] > 0 {
+                        plane[d] = lower + o[d] as Real * self.edge[d];
+                        side[d] = 1.0;
+                    } else if o[d] < 0 {
+                        plane[d] = lower + (o[d] + 1) as Real * self.edge[d];
+                        side[d] = -1.0;
+                    }
                 }
-                fb[0] = x0;
-                let l0: usize = (0..D).map(|d| fb[d] * self.strides[d]).sum();
-                let r = slots(l0, l0 + x1 - x0);
-                if !r.is_empty() {
-                    rows.push(r);
-                }
+                rows.push(Row {
+                    base,
+                    lo: m_lo,
+                    hi: m_hi,
+                    plane,
+                    side,
+                });
             }
             // The own row: the cell's later particles (interior cells), then the +x cells.
-            let (x0, x1) = if a_interior {
-                (fa[0] + 1, (fa[0] + 2).min(dx_last))
-            } else if rows_interior(&fa) {
-                ((fa[0] + 1).max(x_first_in), (fa[0] + 2).min(x_last_in))
-            } else {
-                (1, 0)
-            };
-            let forward = if x0 <= x1 {
-                slots(a + x0 - fa[0], a + x1 - fa[0])
-            } else {
-                ra.end..ra.end
-            };
+            let own_ok = a_interior || rows_interior(&fa);
+            let own_hi = if own_ok { m_hi } else { 0 };
+            let x_lower = self.origin[0] + fx as Real * s0;
+            let slot = |base: usize, m: isize| start[(base as isize + m) as usize] as usize;
             for k in ra.clone() {
+                let xk: [Real; D] = std::array::from_fn(|d| b.xs[d][k]);
+                // Squared distances along x to the cells x − 2 … x + 2 (0 for the own cell).
+                let below = (xk[0] - x_lower).max(0.0);
+                let above = (x_lower + s0 - xk[0]).max(0.0);
+                let dist2 = [
+                    (below + s0) * (below + s0),
+                    below * below,
+                    0.0,
+                    above * above,
+                    (above + s0) * (above + s0),
+                ];
+                let trim = |lo: isize, hi: isize, room: Real| {
+                    let mut l = lo;
+                    while l < 0 && dist2[(l + 2) as usize] >= room {
+                        l += 1;
+                    }
+                    let mut h = hi;
+                    while h > 0 && dist2[(h + 2) as usize] >= room {
+                        h -= 1;
+                    }
+                    (l, h)
+                };
+                let (_, h) = trim(0, own_hi, rc2);
                 if a_interior {
-                    b.block(k, k + 1..forward.end.max(ra.end));
-                } else if !forward.is_empty() {
-                    b.block(k, forward.clone());
+                    b.block(k, k + 1..slot(a, h + 1));
+                } else {
+                    let l = m_lo.max(1);
+                    if h >= l {
+                        b.block(k, slot(a, l)..slot(a, h + 1));
+                    }
                 }
                 for r in rows.iter() {
-                    b.block(k, r.clone());
+                    let mut g2 = 0.0;
+                    for d in 1..D {
+                        let g = (r.side[d] * (r.plane[d] - xk[d])).max(0.0);
+                        g2 += g * g;
+                    }
+                    if g2 >= rc2 {
+                        continue;
+                    }
+                    let (l, h) = trim(r.lo, r.hi, rc2 - g2);
+                    if h >= l {
+                        b.block(k, slot(r.base, l)..slot(r.base, h + 1));
+                    }
                 }
             }
         }

@@ -28,26 +28,68 @@ pub fn pair_viscosity_table(phases: &PhaseTable) -> Vec<Real> {
     t
 }
 
-/// Per-particle factors p/σ² and 1/σ², filled for every particle before the force pass.
-#[derive(Clone, Debug, Default)]
-pub struct ForceFactors {
+/// Per-particle factors p/σ² and 1/σ², filled for every particle before the force pass, and
+/// everything the pair loop reads of a particle packed into one record ([`ForceInput`]).
+#[derive(Clone, Debug)]
+pub struct ForceFactors<const D: usize> {
     pub p_over_sigma2: Vec<Real>,
     pub inv_sigma2: Vec<Real>,
+    pub packed: Vec<ForceInput<D>>,
 }
 
-impl ForceFactors {
-    pub fn update(&mut self, sigma: &[Real], p: &[Real]) {
-        self.update_from(sigma, p, 0);
+impl<const D: usize> Default for ForceFactors<D> {
+    fn default() -> Self {
+        ForceFactors {
+            p_over_sigma2: Vec::new(),
+            inv_sigma2: Vec::new(),
+            packed: Vec::new(),
+        }
+    }
+}
+
+/// What the pair loop reads of one particle: position, velocity, p/σ² and 1/σ² (64 bytes in
+/// 3D, one cache line). The loop gathers two particles per pair at random-ish offsets; from
+/// separate arrays that is four or five cache lines and as many bounds checks per particle, from
+/// the record one (callgrind, `sph-solve bench --quick --only two-phase --dim 3`: the force
+/// pass 7.59e8 → 7.01e8 instructions, and fewer cache lines touched, which the instruction
+/// count does not show). The arithmetic is unchanged, so the forces are bitwise those of the
+/// separate arrays.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub struct ForceInput<const D: usize> {
+    pub x: Vector<D>,
+    pub v: Vector<D>,
+    pub p_over_sigma2: Real,
+    pub inv_sigma2: Real,
+}
+
+impl<const D: usize> ForceFactors<D> {
+    pub fn update(&mut self, pos: &[Vector<D>], vel: &[Vector<D>], sigma: &[Real], p: &[Real]) {
+        self.update_from(pos, vel, sigma, p, 0);
     }
 
     /// Recompute the factors of particles `start..` only (the MPI ghosts after their refresh).
-    pub fn update_from(&mut self, sigma: &[Real], p: &[Real], start: usize) {
+    pub fn update_from(
+        &mut self,
+        pos: &[Vector<D>],
+        vel: &[Vector<D>],
+        sigma: &[Real],
+        p: &[Real],
+        start: usize,
+    ) {
         self.p_over_sigma2.truncate(start);
         self.inv_sigma2.truncate(start);
-        for (&s, &pp) in sigma[start..].iter().zip(&p[start..]) {
-            let inv = 1.0 / (s * s);
+        self.packed.truncate(start);
+        for k in start..sigma.len() {
+            let inv = 1.0 / (sigma[k] * sigma[k]);
             self.inv_sigma2.push(inv);
-            self.p_over_sigma2.push(pp * inv);
+            self.p_over_sigma2.push(p[k] * inv);
+            self.packed.push(ForceInput {
+                x: pos[k],
+                v: vel[k],
+                p_over_sigma2: p[k] * inv,
+                inv_sigma2: inv,
+            });
         }
     }
 }
@@ -56,12 +98,10 @@ impl ForceFactors {
 pub fn pair_forces<const D: usize, K: Kernel<D>>(
     kernel: &K,
     pairs: &PairList,
-    pos: &[Vector<D>],
-    vel: &[Vector<D>],
     phase: &[u8],
     n_phases: usize,
     eta_pair: &[Real],
-    factors: &ForceFactors,
+    factors: &ForceFactors<D>,
     gradient_scale: Real,
     force: &mut [Vector<D>],
 ) {
@@ -70,8 +110,6 @@ pub fn pair_forces<const D: usize, K: Kernel<D>>(
         kernel,
         &pairs.fluid,
         pairs.symmetric,
-        pos,
-        vel,
         phase,
         n_phases,
         eta_pair,
@@ -83,30 +121,70 @@ pub fn pair_forces<const D: usize, K: Kernel<D>>(
 
 /// Add the pressure and viscous forces of `fluid` pairs to `force` (a parallel step adds its
 /// interior pairs while the ghost refresh flies, then the boundary pairs, [`crate::sim`]).
+/// Positions, velocities and factors come from `factors.packed`.
 #[allow(clippy::too_many_arguments)]
 pub fn add_pair_forces<const D: usize, K: Kernel<D>>(
     kernel: &K,
     fluid: &[[u32; 2]],
     symmetric: bool,
-    pos: &[Vector<D>],
-    vel: &[Vector<D>],
     phase: &[u8],
     n_phases: usize,
     eta_pair: &[Real],
-    factors: &ForceFactors,
+    factors: &ForceFactors<D>,
     gradient_scale: Real,
     force: &mut [Vector<D>],
 ) {
-    let ps2 = &factors.p_over_sigma2;
-    let is2 = &factors.inv_sigma2;
+    if symmetric {
+        pair_loop::<D, K, true>(
+            kernel,
+            fluid,
+            phase,
+            n_phases,
+            eta_pair,
+            &factors.packed,
+            gradient_scale,
+            force,
+        );
+    } else {
+        pair_loop::<D, K, false>(
+            kernel,
+            fluid,
+            phase,
+            n_phases,
+            eta_pair,
+            &factors.packed,
+            gradient_scale,
+            force,
+        );
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn pair_loop<const D: usize, K: Kernel<D>, const SYMMETRIC: bool>(
+    kernel: &K,
+    fluid: &[[u32; 2]],
+    phase: &[u8],
+    n_phases: usize,
+    eta_pair: &[Real],
+    packed: &[ForceInput<D>],
+    gradient_scale: Real,
+    force: &mut [Vector<D>],
+) {
     for &[i, j] in fluid {
         let (i, j) = (i as usize, j as usize);
-        let f = pair_force(kernel, i, j, pos, vel, phase, n_phases, eta_pair, ps2, is2);
-        let f: Vector<D> = std::array::from_fn(|d| f[d] * gradient_scale);
+        let (a, b) = (&packed[i], &packed[j]);
+        let rij = sub(&a.x, &b.x);
+        let vij = sub(&a.v, &b.v);
+        let f = kernel.grad_factor(norm2(&rij).sqrt());
+        let eta = eta_pair[phase[i] as usize * n_phases + phase[j] as usize];
+        let pt = -(a.p_over_sigma2 + b.p_over_sigma2) * f;
+        let vt = eta * (a.inv_sigma2 + b.inv_sigma2) * f;
+        let f: Vector<D> = std::array::from_fn(|d| (pt * rij[d] + vt * vij[d]) * gradient_scale);
         for d in 0..D {
             force[i][d] += f[d];
         }
-        if symmetric {
+        if SYMMETRIC {
             for d in 0..D {
                 force[j][d] -= f[d];
             }
@@ -138,21 +216,4 @@ pub fn pair_force_parts<const D: usize, K: Kernel<D>>(
         std::array::from_fn(|d| pt * rij[d]),
         std::array::from_fn(|d| vt * vij[d]),
     )
-}
-
-#[inline(always)]
-fn pair_force<const D: usize, K: Kernel<D>>(
-    kernel: &K,
-    i: usize,
-    j: usize,
-    pos: &[Vector<D>],
-    vel: &[Vector<D>],
-    phase: &[u8],
-    n_phases: usize,
-    eta_pair: &[Real],
-    ps2: &[Real],
-    is2: &[Real],
-) -> Vector<D> {
-    let (a, b) = pair_force_parts(kernel, i, j, pos, vel, phase, n_phases, eta_pair, ps2, is2);
-    std::array::from_fn(|d| a[d] + b[d])
 }

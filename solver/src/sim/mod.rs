@@ -85,7 +85,7 @@ struct Workspace<const D: usize> {
     pair_scratch: PairScratch<D>,
     flags: Vec<u8>,
     walls: Vec<u32>,
-    factors: ForceFactors,
+    factors: ForceFactors<D>,
     wall_sums: WallSums<D>,
     shift_sums: Vec<Vector<D>>,
     near_surface: Vec<bool>,
@@ -342,14 +342,13 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let scale = self.physics.gradient_scale;
         let symmetric = ws.pairs.symmetric;
         crate::parallel::update_ghosts_overlapped(&mut self.par, parts, |parts| {
-            ws.factors.update(&parts.sigma, &parts.p);
+            ws.factors
+                .update(&parts.pos, &parts.vel, &parts.sigma, &parts.p);
             parts.acc.fill([0.0; D]);
             add_pair_forces(
                 kernel,
                 &ws.pairs.fluid[..interior],
                 symmetric,
-                &parts.pos,
-                &parts.vel,
                 &parts.phase,
                 n_phases,
                 eta,
@@ -359,13 +358,12 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             );
         });
         if interior < all {
-            ws.factors.update_from(&parts.sigma, &parts.p, halo_base);
+            ws.factors
+                .update_from(&parts.pos, &parts.vel, &parts.sigma, &parts.p, halo_base);
             add_pair_forces(
                 kernel,
                 &ws.pairs.fluid[interior..],
                 symmetric,
-                &parts.pos,
-                &parts.vel,
                 &parts.phase,
                 n_phases,
                 eta,
@@ -374,21 +372,20 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 &mut parts.acc,
             );
         }
+        self.timers.stop(TimerPhase::Forces, t0);
         if self.surface.is_active() {
-            self.surface.add_forces(
+            let t0 = self.timers.start();
+            surface_forces(
+                &mut self.surface,
                 &self.kernel,
                 &ws.pairs,
-                &parts.pos,
-                &parts.phase,
-                &parts.sigma,
-                &parts.rho,
-                parts.n_real,
-                &parts.ghost_source,
+                parts,
                 self.physics.gradient_scale,
-                &mut parts.acc,
-                |normals| crate::parallel::refresh_normals(&mut self.par, normals),
+                &mut self.par,
             );
+            self.timers.stop(TimerPhase::SurfaceTension, t0);
         }
+        let t0 = self.timers.start();
         let mut bad = None;
         for i in 0..parts.len() {
             if i < parts.n_real && ws.flags[i] & OWNED_FLUID != 0 {
@@ -598,4 +595,30 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
     pub fn pair_count(&self) -> usize {
         self.ws.pairs.fluid.len()
     }
+}
+
+/// The surface-tension pass, kept out of line so that profiles (callgrind) show its share of
+/// the step apart from the force pass.
+#[inline(never)]
+fn surface_forces<const D: usize, K: Kernel<D>>(
+    surface: &mut SurfaceTension<D>,
+    kernel: &K,
+    pairs: &PairList,
+    parts: &mut Particles<D>,
+    gradient_scale: Real,
+    par: &mut Option<crate::parallel::Exchange<D>>,
+) {
+    surface.add_forces(
+        kernel,
+        pairs,
+        &parts.pos,
+        &parts.phase,
+        &parts.sigma,
+        &parts.rho,
+        parts.n_real,
+        &parts.ghost_source,
+        gradient_scale,
+        &mut parts.acc,
+        |normals| crate::parallel::refresh_normals(par, normals),
+    );
 }

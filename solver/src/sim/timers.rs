@@ -16,14 +16,16 @@ pub enum Phase {
     Density,
     /// Generalized wall boundary condition.
     Walls,
-    /// Momentum equation.
+    /// Momentum equation (pressure and viscous pair terms, gravity).
     Forces,
+    /// Surface tension: colour gradients, normals, curvature, CSF force.
+    SurfaceTension,
     /// Particle shifting.
     Shifting,
 }
 
 impl Phase {
-    pub const ALL: [Phase; 8] = [
+    pub const ALL: [Phase; 9] = [
         Phase::Integrate,
         Phase::Compact,
         Phase::CellList,
@@ -31,6 +33,7 @@ impl Phase {
         Phase::Density,
         Phase::Walls,
         Phase::Forces,
+        Phase::SurfaceTension,
         Phase::Shifting,
     ];
 
@@ -43,6 +46,7 @@ impl Phase {
             Phase::Density => "density-eos",
             Phase::Walls => "walls",
             Phase::Forces => "forces",
+            Phase::SurfaceTension => "surface-tension",
             Phase::Shifting => "shifting",
         }
     }
@@ -50,7 +54,7 @@ impl Phase {
 
 #[derive(Clone, Debug, Default)]
 pub struct Timers {
-    totals: [Duration; 8],
+    totals: [Duration; Phase::ALL.len()],
 }
 
 impl Timers {
