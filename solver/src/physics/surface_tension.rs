@@ -61,9 +61,14 @@
 //!    The weighting by |n| lets the central rows of the band, whose normals and curvature are
 //!    accurate, set the curvature of the rim rows. It only averages over ~2h along the
 //!    interface, so curvature variations on the scale of the drop (mode 2 has wavelength πR)
-//!    pass unchanged. The figures with and without it are in the docs of
-//!    `validation::multiphase` and the report; in short, at R/dx = 12.5 / 25 the 2D Laplace
-//!    error goes 3.05 % / 10.87 % → 3.18 % / 1.75 % and Ca 2.96e-3 / 6.0e-3 → 1.64e-3 / 1.17e-3.
+//!    pass unchanged. Measured with `sph-solve validate` (full size, `--only`) and the drop
+//!    tests (CI size), before → after, at R/dx = 12.5 / 25: 2D Laplace error 3.05 % / 10.87 %
+//!    → 3.18 % / 1.75 % (the error now drops with resolution), Ca 2.96e-3 / 6.0e-3 →
+//!    1.64e-3 / 1.17e-3; square droplet 1.55 % → 0.72 % at side/dx = 40; 3D Laplace error at
+//!    R/dx = 7.5 0.39 % (Ca 2.3e-3); contact angles at R/dx = 12.5 62.1°, 91.6°, 118.0°.
+//!    The mode-2 period of the oscillating drop (fitted, see `validation::multiphase`) is
+//!    1.8 % off at R/dx = 12.5 but still 10.4 % at R/dx = 25 (bar 5 %): at that case's low
+//!    viscosity the remaining noise still matters; the 770 case is 8.0 % off at R/dx = 12.5.
 //!    Tried and not kept: a tangential normalization of step 5 (denominator Σ F V (r² −
 //!    (r·n̂_i)²), exact for the strip-shaped support of a band where the scalar one over-counts
 //!    the normal direction; it moves the lattice drop's force-implied jump Σ_i F_i·r̂/(2πr_i)
