@@ -174,12 +174,6 @@ impl<const D: usize> SurfaceTension<D> {
         &self.normal
     }
 
-    /// The force gradients g_i of the last pass (step 1 of the module doc); the force on a
-    /// resolved particle is −κ_i g_i V_i times the lattice gradient scale.
-    pub fn force_gradients(&self) -> &[Vector<D>] {
-        &self.force_grad
-    }
-
     /// Add the surface-tension force of every owned fluid particle to `force` (a force, not yet
     /// divided by the mass). `sigma` is the number density, `rho` the density; ghosts
     /// (`n_real..`) image `ghost_source`. `exchange_normals` gets the unit normals (zero where
