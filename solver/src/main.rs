@@ -115,6 +115,10 @@ enum Command {
         /// CI-size cases instead of full resolution (a smoke run of the report).
         #[arg(long)]
         quick: bool,
+        /// Run only these cases (comma-separated report names, e.g.
+        /// static-droplet-2d,contact-angle-2d); prints their rows and writes no report.
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
     },
 }
 
@@ -288,7 +292,9 @@ fn real_main(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<()> 
                 })?
             }
         }
-        Command::Validate { out, quick } => sph_solver::validation::run_all(&out, quick)?,
+        Command::Validate { out, quick, only } => {
+            sph_solver::validation::run_all(&out, quick, &only)?
+        }
     }
     Ok(())
 }
