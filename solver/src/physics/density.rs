@@ -1,4 +1,7 @@
 //! Hu & Adams (2006) number density σ_i = Σ_j W_ij, self included.
+//!
+//! The solver sums σ while it builds the pairs ([`crate::pairs::DensitySink`]); this separate
+//! pass over a finished list is the twin the tests compare that with.
 
 use crate::kernel::Kernel;
 use crate::math::{norm2, sub, Real, Vector};
@@ -16,9 +19,8 @@ pub fn number_density<const D: usize, K: Kernel<D>>(
     add_number_density(kernel, &pairs.fluid, pairs.symmetric, pos, sigma);
 }
 
-/// Add the terms of `fluid` pairs to σ (the boundary pairs of a parallel step after the
-/// interior ones, [`crate::sim`]).
-pub fn add_number_density<const D: usize, K: Kernel<D>>(
+/// Add the terms of `fluid` pairs to σ.
+fn add_number_density<const D: usize, K: Kernel<D>>(
     kernel: &K,
     fluid: &[[u32; 2]],
     symmetric: bool,
