@@ -134,29 +134,22 @@ pub fn add_pair_forces<const D: usize, K: Kernel<D>>(
     gradient_scale: Real,
     force: &mut [Vector<D>],
 ) {
-    if symmetric {
-        pair_loop::<D, K, true>(
-            kernel,
-            fluid,
-            phase,
-            n_phases,
-            eta_pair,
-            &factors.packed,
-            gradient_scale,
-            force,
-        );
+    // The symmetry is a const parameter so each loop body is compiled without the branch.
+    let pair_loop = if symmetric {
+        pair_loop::<D, K, true>
     } else {
-        pair_loop::<D, K, false>(
-            kernel,
-            fluid,
-            phase,
-            n_phases,
-            eta_pair,
-            &factors.packed,
-            gradient_scale,
-            force,
-        );
-    }
+        pair_loop::<D, K, false>
+    };
+    pair_loop(
+        kernel,
+        fluid,
+        phase,
+        n_phases,
+        eta_pair,
+        &factors.packed,
+        gradient_scale,
+        force,
+    );
 }
 
 #[allow(clippy::too_many_arguments)]
