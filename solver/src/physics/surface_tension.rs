@@ -42,7 +42,31 @@
 //!    κ_i = ∇·n̂_i = D Σ_j (n̂_i − s_ij n̂_j)·∇_i W_ij V_j / Σ_j r_ij·∇_i W_ij V_j, with
 //!    s_ij = +1 for the same phase and −1 across the interface (the other phase's normals point
 //!    the other way). The denominator makes the divergence exact for linear normal fields even
-//!    with the truncated support at the interface.
+//!    with the truncated support at the interface — but only where the moment
+//!    M_i = Σ_j V_j F_ij r_ij ⊗ r_ij is isotropic, and a band particle's support of resolved
+//!    neighbours is a strip across the interface, short in the normal direction. The
+//!    tangential gradient of a unit normal field (all a circle's normals have) is then divided
+//!    by a too-large tr M_i / D: the curvature comes out high. This is the +11.4 % / +11.6 %
+//!    (2D, R/dx = 12.5 / 25) and +8.5 % (3D, R/dx = 7.5) bias of the static droplet's
+//!    time-averaged jump. Measured in session 6 on the lattice drops at t = 0 (2D, R/dx =
+//!    12.5 / 25): κ R of the particles within dx inside the circle 1.40 / 1.50 before step 6
+//!    and 1.26 / 1.27 after it (outside: 1.19 / 1.19 after it); the force-implied jump
+//!    Σ_i F_i·r̂_i / (2π r_i) is 1.134 / 1.121 σ/R (3D: 1.068 × 2σ/R), and the discrete ∫δ
+//!    (the same sum of |F_i| / |κ_i|, per σ) is 0.955 / 0.962, not above 1: the
+//!    kernel-gradient moment −Σ_j V_j x_j ∂_x W_ij of the lattice is 0.964 (2D) and 0.970 (3D)
+//!    for Wendland C2 at h = 1.3 dx with V = 1/σ, so the colour-gradient integral is 4 % short
+//!    and the curvature alone (δ-weighted 1.19 / 1.17 × 1/R) makes the excess.
+//!    Measured and not kept (yet): the tensor form κ_i = tr(M_i⁻¹ T_i) with
+//!    T_i = Σ_j V_j F_ij (n̂_i − s_ij n̂_j) ⊗ r_ij (Bonet & Lok 1999, CMAME 180:97, applied to the
+//!    divergence; exact for linear fields on any support), together with the renormalized force
+//!    gradient g_i ← (−Σ_j V_j r_ij ⊗ ∇_i W_ij)⁻¹ g_i over every neighbour (∫δ 0.991 / 0.998,
+//!    3D 1.015). Time-averaged jumps (second half of the runs): scalar +11.36 % / +11.61 % (2D)
+//!    and +8.47 % (3D CI); tensor alone −3.09 % / −7.34 % and +1.93 %; tensor with a_j² in
+//!    step 6 −2.46 % / −5.74 %; tensor and renormalization +0.15 % / −2.56 % and +4.43 %. But
+//!    with both, the CI oscillating drop (ratio 1) fits T = 0.4445 instead of 0.4623, 7.02 %
+//!    short of the viscous theory (bar 5 %; damping 0.769 against 0.576, theory 0.873), and the
+//!    90° contact angle ends at 94.9° (60° 62.5°, 120° 122.1°; square droplet 0.74 %). The
+//!    period shortening is not understood: a weaker mean curvature should lengthen it.
 //! 6. **Band-averaged curvature.** κ_i is replaced by its average over the resolved particles
 //!    of its support weighted by the colour-gradient magnitude,
 //!    κ_i ← Σ_j s_ij κ_j a_j W_ij V_j / Σ_j a_j W_ij V_j (self included, a_j = |n_j| h),
