@@ -65,8 +65,10 @@
 //!    step 6 −2.46 % / −5.74 %; tensor and renormalization +0.15 % / −2.56 % and +4.43 %. But
 //!    with both, the CI oscillating drop (ratio 1) fits T = 0.4445 instead of 0.4623, 7.02 %
 //!    short of the viscous theory (bar 5 %; damping 0.769 against 0.576, theory 0.873), and the
-//!    90° contact angle ends at 94.9° (60° 62.5°, 120° 122.1°; square droplet 0.74 %). The
-//!    period shortening is not understood: a weaker mean curvature should lengthen it.
+//!    90° contact angle ends at 94.9° (60° 62.5°, 120° 122.1°; square droplet 0.74 %), and the
+//!    ratio-770 drop fits T = 9.857, 11.66 % long (bar 10 %; 9.12 % before). At ratio 1 each
+//!    change alone shortens the period too: tensor T = 0.4570 (4.42 % off), renormalization
+//!    0.4517 (5.45 %). Not understood: a weaker mean curvature should lengthen it.
 //! 6. **Band-averaged curvature.** κ_i is replaced by its average over the resolved particles
 //!    of its support weighted by the colour-gradient magnitude,
 //!    κ_i ← Σ_j s_ij κ_j a_j W_ij V_j / Σ_j a_j W_ij V_j (self included, a_j = |n_j| h),
