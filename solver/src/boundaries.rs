@@ -43,7 +43,19 @@
 //!   (counted as *out*) once they pass the plane of its downstream face, or leave the box
 //!   across the flow (a particle that drifts into a wall inside the outlet no longer feels the
 //!   wall; letting it go would stop the run as an escape). This is the outlet of Tafuni et al.
-//!   (2018) at zeroth order. The outlet of the previous version froze the velocity a particle
+//!   (2018) at zeroth order, with **no backflow**: the velocity component against the flow
+//!   is dropped in the buffer (the extrapolated one and a particle's own where no fluid of its
+//!   phase lies ahead), so buffer particles never drift back into the domain. Without it the
+//!   prefilmer's recirculating wake reached the outlet (the air just ahead of the face at
+//!   −1 to −3 m/s from 10.4 ms on): the buffer particles there drifted back into the domain,
+//!   nothing refilled the buffer from behind, and bands of it emptied (10.8–12 ms). A void
+//!   holds the pressure floor, 5 kPa under the air around it, so when the detached ligament
+//!   reached the face at 12.0 ms the air rushed into the voids beside it at up to 129 m/s
+//!   (density error 26–34 %) and the run blew up at 12.33 ms on an air particle driven
+//!   through the bottom wall. (Letting the buffer turn into an inlet for reverse flow, as
+//!   DualSPHysics does, would spawn particles whose ids this scheme cannot keep unique: a
+//!   particle may cross an outlet face inward many times.) The outlet of the previous version
+//!   froze the velocity a particle
 //!   entered with and summed its density like any fluid particle: nothing then fixed the
 //!   pressure level, particles piled up in front of the buffer (the channel's outlet profile
 //!   was 5.3 % off the inlet parabola at t = 0.3 s and the run went unstable after 0.5 s).
@@ -173,6 +185,16 @@ impl<const D: usize> Buffer<D> {
     fn escaped_across(&self, x: &Vector<D>) -> bool {
         let a = self.direction.axis;
         x[a] >= self.lo[a] && x[a] <= self.hi[a] && !self.beside(x)
+    }
+
+    /// Drop a velocity component against the flow direction (an outlet lets no fluid back in).
+    fn hold_back(&self, v: &mut Vector<D>) {
+        let a = self.direction.axis;
+        v[a] = if self.direction.positive {
+            v[a].max(0.0)
+        } else {
+            v[a].min(0.0)
+        };
     }
 
     fn sign(&self) -> Real {
@@ -416,6 +438,7 @@ impl<const D: usize> PermeableBoundaries<D> {
                     if let Some((_, v)) = outlet.bins[ph].value(&x) {
                         parts.vel[i] = v;
                     }
+                    outlet.buffer.hold_back(&mut parts.vel[i]);
                 }
             }
         }
@@ -611,6 +634,45 @@ mod tests {
         let before = 3.0 * 2.5e-5;
         assert!((m - (before + b.inflow_mass - b.outflow_mass)).abs() < 1e-20);
         assert!((m - 2.0 * 2.5e-5).abs() < 1e-20);
+    }
+
+    /// The channel sample's outlet (x ∈ [0.3, 0.33], background pressure) behind fluid that flows back
+    /// towards the domain at (−1, 0.2) m/s: its buffer particle takes the transverse velocity
+    /// and the outlet pressure but no velocity against the flow; behind forward fluid at
+    /// (2, 0.1) m/s it takes the extrapolated velocity unchanged.
+    #[test]
+    fn outlet_buffer_lets_no_fluid_back() {
+        let case = crate::validation::sample("channel-inlet-outlet-2d", None).unwrap();
+        let phases = PhaseTable {
+            phases: vec![Phase {
+                name: "oil".into(),
+                kind: PhaseKind::Liquid,
+                rest_density: 1.0,
+                viscosity: 0.05,
+                gamma: 7.0,
+                sound_speed: 40.0,
+                artificial_viscosity: 0.0,
+            }],
+        };
+        for (ahead, expect) in [([-1.0, 0.2], [0.0, 0.2]), ([2.0, 0.1], [2.0, 0.1])] {
+            let mut b = PermeableBoundaries::<2>::new(&case);
+            let mut parts = Particles::<2>::default();
+            for (k, y) in [0.045, 0.05, 0.055].into_iter().enumerate() {
+                parts.push([0.299, y], ahead, 2.5e-5, 0, k as u64);
+                parts.p[k] = 7.0;
+            }
+            parts.push([0.31, 0.05], [1.0, 0.0], 2.5e-5, 0, 3);
+            b.impose(&phases, &mut parts, None, true);
+            for d in 0..2 {
+                assert!(
+                    (parts.vel[3][d] - expect[d]).abs() < 1e-12,
+                    "{:?}",
+                    parts.vel[3]
+                );
+            }
+            assert_eq!(parts.p[3], case.physics.background_pressure);
+            assert_eq!(parts.vel[0], ahead);
+        }
     }
 
     #[test]
