@@ -6,7 +6,8 @@
 //! 1. **Colour gradients** (one pair loop). The colour of particle j seen from particle i is
 //!    c_j = 1 if j is a fluid of another phase than i, else 0 (walls count as i's own phase, so
 //!    they create no interface). With volumes V = 1/σ (number density) and ∇_i W_ij = F r_ij:
-//!    - the *force gradient* g_i = (M⁻¹/V_i) Σ_j σ_ab (V_i² + V_j²) c̃_ij ∇_i W_ij, with the
+//!    - the *force gradient* g_i = (1/V_i) Σ_j σ_ab (V_i² + V_j²) c̃_ij ∇_i W_ij (the plain
+//!      kernel gradient, no correction matrix; see step 5 for the renormalized one tried), with the
 //!      density-weighted interface colour c̃_ij = ρ_i / (ρ_i + ρ_j) of Adami et al. and σ_ab
 //!      the coefficient of the phase pair (so several phase pairs are summed into one vector;
 //!      exact for two phases). At density ratio 770 the weighting puts the whole jump on the
@@ -68,7 +69,34 @@
 //!    90° contact angle ends at 94.9° (60° 62.5°, 120° 122.1°; square droplet 0.74 %), and the
 //!    ratio-770 drop fits T = 9.857, 11.66 % long (bar 10 %; 9.12 % before). At ratio 1 each
 //!    change alone shortens the period too: tensor T = 0.4570 (4.42 % off), renormalization
-//!    0.4517 (5.45 %). Not understood: a weaker mean curvature should lengthen it.
+//!    0.4517 (5.45 %).
+//!    Why the period moves (session 7): not a stiffer mode 2. The restoring force of mode 2 was
+//!    measured without a run on static ellipses r = R (1 + ε cos 2(θ − φ)) cut from the lattice
+//!    (phases by the shape; ε = ±0.1, 4 orientations φ × 4 centre offsets, minus the same
+//!    particles as one phase): the cos 2(θ − φ) part of the force-implied jump
+//!    Σ_i F_i·r̂_i cos 2(θ_i − φ) / (π r_i), over the exact σ (n² − 1) ε / R (n = 2), is 1.124 /
+//!    1.140 (R/dx = 12.5 / 25) for this scalar form, 1.167 / 1.183 with the renormalized
+//!    gradient alone, 0.977 / 0.988 with the tensor curvature alone and 1.014 / 1.025 with
+//!    both; per unit mean jump (1.129 / 1.125, 1.172 / 1.167, 0.972 / 0.965, 1.009 / 1.001 ×
+//!    σ/R) it is 1.00–1.02 for every variant. So the mode-2 stiffness follows the mean bias,
+//!    and the cure brings it from +12 % to +1–3 %. In the oscillating drop itself (CI size,
+//!    ratio 1, gas γ set to 7 so that a one-phase twin of the same particles cancels the
+//!    pressure forces; every 0.025 over t ≤ 1.5, F·φ summed with the mode's potential-flow
+//!    velocity φ as weight, liquid r cos 2θ r̂ − r sin 2θ θ̂, gas (R/r)³ R (cos 2θ r̂ + sin 2θ θ̂),
+//!    regressed on the shape amplitude, over the exact 3πσεR) the generalized force is 0.989
+//!    (scalar) and 0.961 (tensor + renormalized) on the scalar run's particles, 0.938 and 0.972
+//!    on the cured run's: both within 1–6 % of exact and the cure no stiffer. What differs is
+//!    the decay: fitted over the first 1.5 periods of the runs as the case is (gas γ 1.4;
+//!    t ≤ 0.7, samples every 0.0015, rms residual 2–3 %), the scalar run has T = 0.449,
+//!    β = 0.71 and the cured one T = 0.444, β = 1.30 (theory T_ref 0.478, β 0.87 for the run's
+//!    R = 0.2458; Lamb's inviscid T at that R 0.442): the early periods agree to 1.2 %, both
+//!    6–7 % short of the viscous theory and near Lamb's.
+//!    After t ≈ 0.8 the cured drop's amplitude is down to 0.01–0.02 R, the level of the drift
+//!    and the spurious currents, and the fit over t ≤ 1.5 takes its ω from that noise (0.4445);
+//!    the scalar run's mode decays more slowly than the theory (β 0.58 over t ≤ 1.5) and keeps
+//!    the fit near T_ref (0.4623). The 3.2 % of the committed model is therefore not the
+//!    period of its first oscillations (6.0 % short of T_ref over t ≤ 0.7) either: the check's
+//!    figure depends on the late, noise-level part of the signal for both models.
 //! 6. **Band-averaged curvature.** κ_i is replaced by its average over the resolved particles
 //!    of its support weighted by the colour-gradient magnitude,
 //!    κ_i ← Σ_j s_ij κ_j a_j W_ij V_j / Σ_j a_j W_ij V_j (self included, a_j = |n_j| h),

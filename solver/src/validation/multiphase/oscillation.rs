@@ -30,6 +30,15 @@
 //! currents of the drop at rest reach u_max 0.34 on average (1.13 at most) at this case's low
 //! viscosity, so the signal is driven noise (the fitted β was 0 at R/dx = 12.5, where the theory
 //! damps at 0.85).
+//!
+//! A caveat of the window (session 7, CI size, ratio 1): the fit over t ≤ 1.5 is not the
+//! period of the first oscillations. Fitted over t ≤ 0.7 only (1.5 periods, rms residual 2 %),
+//! the committed model's drop has T = 0.449 (6.0 % short of T_ref = 0.478 at the run's
+//! R = 0.2458, 1.6 % from Lamb's inviscid 0.442 at that R), against 0.4623 (3.2 %) over
+//! t ≤ 1.5; a model whose mode decays faster (β 1.3 against the theory's 0.87: the tensor
+//! curvature with the renormalized force gradient of
+//! [`crate::physics::surface_tension`], step 5) has the same early period (0.444) but, its
+//! amplitude at the noise level after t ≈ 0.8, fits 0.4445 (7.0 %) over t ≤ 1.5.
 
 use super::normal_mode::{square_lattice_image, DropMode, Fluid};
 use super::{advance, ValidationError};
