@@ -66,7 +66,9 @@
 //!   Giving the liquid c = 2.16 (3×; free, Δt is set by the gas) brings its density error to
 //!   0.3 %, the mean pressure to a steady 5.5 and the early period to the theory's (extrema
 //!   +0.586, −0.229, +0.545 at t = 2.2, 6.8, 11.2: half-period 4.5), but the growth stays
-//!   (−0.501, +0.612 at t = 16.0, 20.6; fitted β −0.03 over t ≤ 24): not the cause.
+//!   (−0.501, +0.612, −0.663, +0.770, −0.851, +0.906 at t = 16.0–39.4, half-periods 4.6–4.8;
+//!   fit over t ≤ 40 T = 9.32, β = −0.026, rms residual 9.7 %, against T = 9.62, residual
+//!   22 % with c = 0.72): a better early period, not the cause.
 //! - The suspected feed is the unbalanced interface pressure of the gas. With the
 //!   density-weighted colour c̃ (surface tension step 1) the surface force sits on the liquid
 //!   (a gas particle gets 1/771 of it), while the sum-form pressure term
@@ -81,7 +83,8 @@
 //!   tried and is not kept: at R/dx = 12.5 the gas's kinetic energy rose 100× (1e-3–5e-3,
 //!   speeds 0.2–0.6, also with p_b = 10) and the fit gave T = 24.2 (173.8 %, rms residual
 //!   55 %). Not yet measured (the machine was shared): the gas at double and half sound speed,
-//!   double gas viscosity, a 2 × 2 box.
+//!   double gas viscosity, a 2 × 2 box, a higher background pressure with the sum form, and
+//!   the liquid at c = 2.16 at R/dx = 25.
 
 use super::normal_mode::{square_lattice_image, DropMode, Fluid};
 use super::{advance, ValidationError};
