@@ -582,16 +582,9 @@ mod tests {
     use super::*;
     use crate::particles::{Phase, PhaseKind};
 
-    /// The channel sample's inlet (x ∈ [−0.03, 0], speed 1 m/s on the centre line) and outlet
-    /// (x ∈ [0.3, 0.33]) against hand-placed particles on the centre line y = 0.05: one
-    /// buffer column crosses the inlet face, a fluid particle flows back into the buffer and
-    /// one leaves behind the outlet; the spawn sits one buffer length upstream with id + 2³²
-    /// and the counted masses balance the domain mass exactly.
-    #[test]
-    fn crossing_spawns_upstream_and_leaving_deletes() {
-        let case = crate::validation::sample("channel-inlet-outlet-2d", None).unwrap();
-        let mut b = PermeableBoundaries::<2>::new(&case);
-        let phases = PhaseTable {
+    /// The one liquid phase the buffer tests move.
+    fn oil() -> PhaseTable {
+        PhaseTable {
             phases: vec![Phase {
                 name: "oil".into(),
                 kind: PhaseKind::Liquid,
@@ -601,7 +594,19 @@ mod tests {
                 sound_speed: 40.0,
                 artificial_viscosity: 0.0,
             }],
-        };
+        }
+    }
+
+    /// The channel sample's inlet (x ∈ [−0.03, 0], speed 1 m/s on the centre line) and outlet
+    /// (x ∈ [0.3, 0.33]) against hand-placed particles on the centre line y = 0.05: one
+    /// buffer column crosses the inlet face, a fluid particle flows back into the buffer and
+    /// one leaves behind the outlet; the spawn sits one buffer length upstream with id + 2³²
+    /// and the counted masses balance the domain mass exactly.
+    #[test]
+    fn crossing_spawns_upstream_and_leaving_deletes() {
+        let case = crate::validation::sample("channel-inlet-outlet-2d", None).unwrap();
+        let mut b = PermeableBoundaries::<2>::new(&case);
+        let phases = oil();
         let mut parts = Particles::<2>::default();
         let dt = 0.003;
         let mut id = 0;
@@ -643,17 +648,7 @@ mod tests {
     #[test]
     fn outlet_buffer_lets_no_fluid_back() {
         let case = crate::validation::sample("channel-inlet-outlet-2d", None).unwrap();
-        let phases = PhaseTable {
-            phases: vec![Phase {
-                name: "oil".into(),
-                kind: PhaseKind::Liquid,
-                rest_density: 1.0,
-                viscosity: 0.05,
-                gamma: 7.0,
-                sound_speed: 40.0,
-                artificial_viscosity: 0.0,
-            }],
-        };
+        let phases = oil();
         for (ahead, expect) in [([-1.0, 0.2], [0.0, 0.2]), ([2.0, 0.1], [2.0, 0.1])] {
             let mut b = PermeableBoundaries::<2>::new(&case);
             let mut parts = Particles::<2>::default();
