@@ -55,10 +55,10 @@
 //!   through the bottom wall. (Letting the buffer turn into an inlet for reverse flow, as
 //!   DualSPHysics does, would spawn particles whose ids this scheme cannot keep unique: a
 //!   particle may cross an outlet face inward many times.) The outlet of the previous version
-//!   froze the velocity a particle
-//!   entered with and summed its density like any fluid particle: nothing then fixed the
-//!   pressure level, particles piled up in front of the buffer (the channel's outlet profile
-//!   was 5.3 % off the inlet parabola at t = 0.3 s and the run went unstable after 0.5 s).
+//!   froze the velocity a particle entered with and summed its density like any fluid
+//!   particle: nothing then fixed the pressure level, particles piled up in front of the
+//!   buffer (the channel's outlet profile was 5.3 % off the inlet parabola at t = 0.3 s and
+//!   the run went unstable after 0.5 s).
 //! - Both buffers must be at least two cut-offs long in the flow direction, so every buffer
 //!   particle the fluid sees has a full kernel support (a truncated support lowers σ and so
 //!   raises p/σ² in the pair force).
