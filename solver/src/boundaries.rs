@@ -190,11 +190,9 @@ impl<const D: usize> Buffer<D> {
     /// Drop a velocity component against the flow direction (an outlet lets no fluid back in).
     fn hold_back(&self, v: &mut Vector<D>) {
         let a = self.direction.axis;
-        v[a] = if self.direction.positive {
-            v[a].max(0.0)
-        } else {
-            v[a].min(0.0)
-        };
+        if v[a] * self.sign() < 0.0 {
+            v[a] = 0.0;
+        }
     }
 
     fn sign(&self) -> Real {
@@ -641,10 +639,10 @@ mod tests {
         assert!((m - 2.0 * 2.5e-5).abs() < 1e-20);
     }
 
-    /// The channel sample's outlet (x ∈ [0.3, 0.33], background pressure) behind fluid that flows back
-    /// towards the domain at (−1, 0.2) m/s: its buffer particle takes the transverse velocity
-    /// and the outlet pressure but no velocity against the flow; behind forward fluid at
-    /// (2, 0.1) m/s it takes the extrapolated velocity unchanged.
+    /// The channel sample's outlet (x ∈ [0.3, 0.33], background pressure) behind fluid that
+    /// flows back towards the domain at (−1, 0.2) m/s: its buffer particle takes the
+    /// transverse velocity and the outlet pressure but no velocity against the flow; behind
+    /// forward fluid at (2, 0.1) m/s it takes the extrapolated velocity unchanged.
     #[test]
     fn outlet_buffer_lets_no_fluid_back() {
         let case = crate::validation::sample("channel-inlet-outlet-2d", None).unwrap();
