@@ -6,14 +6,33 @@
 //! 1. **Colour gradients** (one pair loop). The colour of particle j seen from particle i is
 //!    c_j = 1 if j is a fluid of another phase than i, else 0 (walls count as i's own phase, so
 //!    they create no interface). With volumes V = 1/σ (number density) and ∇_i W_ij = F r_ij:
-//!    - the *force gradient* g_i = (1/V_i) Σ_j σ_ab (V_i² + V_j²) c̃_ij ∇_i W_ij (the plain
-//!      kernel gradient, no correction matrix; see step 5 for the renormalized one tried), with the
-//!      density-weighted interface colour c̃_ij = ρ_i / (ρ_i + ρ_j) of Adami et al. and σ_ab
-//!      the coefficient of the phase pair (so several phase pairs are summed into one vector;
-//!      exact for two phases). At density ratio 770 the weighting puts the whole jump on the
-//!      heavy phase (gas particles get 1/771 of it), which keeps light particles from being
-//!      flung; at ratio 1 each side carries half;
-//!    - the *geometric gradient* n_i = Σ_j V_j c_j ∇_i W_ij, whose direction is the interface
+//!    - the *force gradient* g_i = (1/V_i) Σ_j σ_ab ½ (V_i² + V_j²) ∇_i W_ij (the plain
+//!      kernel gradient, no correction matrix; see step 5 for the renormalized one tried), with
+//!      σ_ab the coefficient of the phase pair (so several phase pairs are summed into one
+//!      vector; exact for two phases). The ½ splits the jump equally between the two sides of
+//!      the interface *at any density ratio*, because the sum-form pressure term of
+//!      [`crate::physics::forces`] puts the pressure jump equally on both sides: on a regular
+//!      support the pressure force of a band particle is (p_l − p_g) V² Σ_{j across} ∇W on the
+//!      liquid and on the gas side alike, so each side is in equilibrium at p_l − p_g = σκ only
+//!      if each carries σκ V² Σ ∇W of surface force. Session 8 measured what the
+//!      density-weighted split c̃_ij = ρ_i / (ρ_i + ρ_j) of Adami et al. (2010) (which belongs
+//!      with their density-weighted inter-particle pressure, not with this sum form) did at
+//!      density ratio 770, where it puts the whole jump on the liquid: the liquid band balances
+//!      at 2σκ, the gas band not at all, and the gas is pushed off the drop until a void opens.
+//!      In the oscillating drop (`oscillating-droplet-ratio770-2d` at R/dx = 12.5, t = 10–40)
+//!      the nearest gas particle of a liquid band particle sat 1.69 dx away, and the band
+//!      particles of both phases crowded to 0.67 / 0.72 dx along the interface (1.02, 0.96 and
+//!      0.78 dx with the equal split; 1.04 and 0.96 dx at density ratio 1). The void made the
+//!      surface force depend on the gap, which breathes behind the interface motion: the mode-2
+//!      generalized surface force Σ_i F_i·(x_i, −y_i) of the liquid, regressed on the shape
+//!      q = ½ Σ m (x² − y²) and its rate over 4-unit windows, had a rate part of damping
+//!      −0.08 (negative: the force fed the mode; viscosity +0.026, theory 0.057 in all), and
+//!      the mode grew. With the equal split the surface force's damping is +0.01 and the total
+//!      0.05–0.09, the mode decays; the gas particles, which now carry half the force, are
+//!      held by the pressure jump they also carry (max |v| 0.17–0.22 against 0.02–0.03
+//!      before, all in the gas band; density error 1.3–1.5 %). The atomizer with the equal
+//!      split, restarted from the coarse run at 11.38 ms, detaches its ligament at 11.44 ms
+//!      instead of 11.50 ms and runs to 11.8 ms with the same speeds and density errors;//!    - the *geometric gradient* n_i = Σ_j V_j c_j ∇_i W_ij, whose direction is the interface
 //!      normal pointing out of i's phase;
 //!    - the *wall gradient* w_i = Σ_{j wall} V_j ∇_i W_ij (points into the wall).
 //! 2. **Filtered normals.** The direction of n_i is replaced by that of its Shepard-type
@@ -253,7 +272,6 @@ impl<const D: usize> SurfaceTension<D> {
         pos: &[Vector<D>],
         phase: &[u8],
         sigma: &[Real],
-        rho: &[Real],
         n_real: usize,
         ghost_source: &[u32],
         gradient_scale: Real,
@@ -261,7 +279,7 @@ impl<const D: usize> SurfaceTension<D> {
         mut exchange_normals: F,
     ) {
         let n = pos.len();
-        self.gradients(kernel, pairs, pos, phase, sigma, rho, n);
+        self.gradients(kernel, pairs, pos, phase, sigma, n);
         self.magnitude.clear();
         self.magnitude.resize(n, 0.0);
         let h = kernel.h();
@@ -339,7 +357,6 @@ impl<const D: usize> SurfaceTension<D> {
         pos: &[Vector<D>],
         phase: &[u8],
         sigma: &[Real],
-        rho: &[Real],
         n: usize,
     ) {
         for v in [&mut self.force_grad, &mut self.normal, &mut self.wall_grad] {
@@ -363,16 +380,15 @@ impl<const D: usize> SurfaceTension<D> {
             match (self.is_fluid[pi], self.is_fluid[pj]) {
                 (true, true) => {
                     let s = self.coefficient[pi * np + pj];
-                    let v2 = vi * vi + vj * vj;
-                    let rs = rho[i] + rho[j];
-                    let gi = s * v2 / vi * rho[i] / rs * f;
+                    let v2 = 0.5 * (vi * vi + vj * vj);
+                    let gi = s * v2 / vi * f;
                     let ni = vj * f;
                     for d in 0..D {
                         self.force_grad[i][d] += gi * r[d];
                         self.normal[i][d] += ni * r[d];
                     }
                     if pairs.symmetric {
-                        let gj = s * v2 / vj * rho[j] / rs * f;
+                        let gj = s * v2 / vj * f;
                         let nj = vi * f;
                         for d in 0..D {
                             self.force_grad[j][d] -= gj * r[d];

@@ -668,7 +668,6 @@ fn surface_forces<const D: usize, K: Kernel<D>>(
         &parts.pos,
         &parts.phase,
         &parts.sigma,
-        &parts.rho,
         parts.n_real,
         &parts.ghost_source,
         gradient_scale,

@@ -40,51 +40,33 @@
 //! [`crate::physics::surface_tension`], step 5) has the same early period (0.444) but, its
 //! amplitude at the noise level after t ≈ 0.8, fits 0.4445 (7.0 %) over t ≤ 1.5.
 //!
-//! **The ratio-770 drop's mode 2 is negatively damped (session 7: diagnosed, not fixed).**
-//! `validate --only oscillating-droplet-ratio770-2d` fits T = 11.78 at R/dx = 25 (31.4 % long;
-//! 9.12 % at R/dx = 12.5) because the swings of I_xx − I_yy grow (≈ × 1.5 per half-period at
-//! R/dx = 25) where the theory decays (× 0.76, β = 0.057). Measured at R/dx = 12.5 with
-//! `sph-solve run` of the sample at dx = 0.02 (output every 0.2, analysed from the H5Part
-//! series; energies of the liquid about its centre of mass and of the gas):
-//! - The CI drop grows too, later and slower: extrema +0.567, −0.342, +0.342, −0.343, +0.401,
-//!   −0.431, +0.491, −0.551 (t = 2.2, 8.0, 13.0, 17.6, 22.2, 27.0, 31.8, 36.6): after the first
-//!   half-period (which loses 40 %) the swings are flat and then grow × 1.07–1.14 per
-//!   half-period; half-period 4.6–4.8 against T_ref/2 = 4.43.
-//! - It is a property of the discrete drop, not of the start: the drop *at rest* (no strain)
-//!   grows a mode 2 from round-off (the reflection-odd 2 I_xy of the started drop grows from
-//!   1e-16 at a rate ≈ 18 per unit time over t ≤ 2, the lattice symmetry breaking) that then
-//!   oscillates with the same period (fit T = 9.68, half-periods 4.6–4.8) and grows by
-//!   ×1.12–1.17 per half-period (swings 0.020 → 0.039 over t = 9.6–38; fitted β = −0.031).
-//!   So the mode's net damping is ≈ −0.03 at R/dx = 12.5 and ≈ −0.07 at R/dx = 25, against the
-//!   theory's +0.057: something feeds it at a rate that grows with resolution.
-//! - The liquid is as compressible as the gas: the derived sound speeds (`case::multiphase`,
-//!   c = 10 √(σ/(ρL)) per phase with L = `capillary_length` = R) make ρc² = 100 σ/L = 400 for
-//!   both phases (c = 0.72 liquid, 20 gas). The liquid's density error is 2–4 % (DESIGN ≲ 1 %),
-//!   the drop breathes (period ≈ 0.8, mean liquid pressure swinging 2.0–6.8 about 5.07 at rest,
-//!   not decaying over t ≤ 9), and its mean pressure also drifts slowly (3.6–6.8, period ≈ 15)
-//!   against the gas's (1.2–1.6, above p_b = 1: the gas around the drop is compressed).
-//!   Giving the liquid c = 2.16 (3×; free, Δt is set by the gas) brings its density error to
-//!   0.3 %, the mean pressure to a steady 5.5 and the early period to the theory's (extrema
-//!   +0.586, −0.229, +0.545 at t = 2.2, 6.8, 11.2: half-period 4.5), but the growth stays
-//!   (−0.501, +0.612, −0.663, +0.770, −0.851, +0.906 at t = 16.0–39.4, half-periods 4.6–4.8;
-//!   fit over t ≤ 40 T = 9.32, β = −0.026, rms residual 9.7 %, against T = 9.62, residual
-//!   22 % with c = 0.72): a better early period, not the cause.
-//! - The suspected feed is the unbalanced interface pressure of the gas. With the
-//!   density-weighted colour c̃ (surface tension step 1) the surface force sits on the liquid
-//!   (a gas particle gets 1/771 of it), while the sum-form pressure term
-//!   −(p_i/σ_i² + p_j/σ_j²) of [`crate::physics::forces`] makes a gas particle next to the drop
-//!   feel the liquid's full pressure (on a regular support, the force on particle i is
-//!   (p_l − p_g) V² Σ_{j across} ∇W on *both* sides, the surface force 2 c̃ σκ V² Σ ∇W): the
-//!   gas is pushed off the drop with nothing to balance it, the liquid balances at 2σκ, and
-//!   the gas spurious speeds are 0.02–0.1 (gas kinetic energy 1e-5–2e-4 against the mode's
-//!   2e-3–6e-3). The consistent partition — the density-weighted inter-particle pressure
-//!   p̃_ij = (ρ_j p_i + ρ_i p_j)/(ρ_i + ρ_j) of Hu & Adams (2009) and Adami et al. (2013) for
-//!   cross-phase pairs, which balances both sides at p_l − p_g = σκ in that estimate — was
-//!   tried and is not kept: at R/dx = 12.5 the gas's kinetic energy rose 100× (1e-3–5e-3,
-//!   speeds 0.2–0.6, also with p_b = 10) and the fit gave T = 24.2 (173.8 %, rms residual
-//!   55 %). Not yet measured (the machine was shared): the gas at double and half sound speed,
-//!   double gas viscosity, a 2 × 2 box, a higher background pressure with the sum form, and
-//!   the liquid at c = 2.16 at R/dx = 25.
+//! **The ratio-770 drop's growing mode 2 (sessions 7–8: found and fixed).** Until session 8
+//! `validate --only oscillating-droplet-ratio770-2d` fitted T = 11.78 at R/dx = 25 (31.4 %
+//! long; 9.12 % at R/dx = 12.5) because the swings of I_xx − I_yy grew (≈ × 1.5 per
+//! half-period at R/dx = 25) where the theory decays (β = 0.057); a drop at rest grew the mode
+//! from round-off too, and a 3× stiffer liquid (c 2.16 instead of the derived 0.72) grew it
+//! as well. Session 8 split the forces on the mode: from the run (CI size, every 10 steps)
+//! the generalized forces Q = Σ_i F_i·(x_i, −y_i) of the liquid about its centre of mass, one
+//! per force (pressure, viscosity, surface tension), regressed on the shape
+//! q = ½ Σ m (x² − y²) and its rate q̇ over 4-unit windows, Q ≈ −k q − 2β q̇ (rms residual
+//! 2–8 % for the surface force). The surface force had β = −0.08 (it fed the mode; viscosity
+//! +0.026, pressure +0.03) and k = 0.38 where 6σ/(ρR³) = 0.525. The cause was the
+//! density-weighted split of the surface force (all of it on the liquid): with the sum-form
+//! pressure the gas band is then unbalanced, a void of 1.7 dx opens between the phases and
+//! the surface force follows its breathing (the figures are in
+//! [`crate::physics::surface_tension`], step 1). With the equal split the surface force's β
+//! is +0.01, the drop's 0.05–0.09, and the fitted period is 6.48 % short of T_ref at
+//! R/dx = 12.5 and 8.12 % short at R/dx = 25 (T = 8.236, β = 0.078, rms residual 19.8 %):
+//! inside the 10 % bar, and now stiff rather than soft, as the ratio-1 drop's scalar curvature
+//! is (k + k_pressure = 0.63, +20 %; the curvature bias of the static drop). Measured on the
+//! way (CI size, mode-2 β of the surface force / of the drop, k of all forces): renormalized
+//! force gradient with the density split −0.03 / +0.03, 0.61; tensor curvature −0.06 / −0.01,
+//! 0.25; both −0.04 / 0.00, 0.41; both with the equal split −0.02 / 0.00, 0.50 (the right
+//! stiffness but no decay); background pressure 10 instead of 1 with the density split
+//! +0.005 / +0.07 but k 0.88, and 100 k ≈ 2: a background pressure large against σ/R closes
+//! the void but makes the particle lattice an elastic solid. The density-weighted
+//! inter-particle pressure p̃_ij of Hu & Adams (2009), the partner of the density split, was
+//! tried in session 7 and is not kept (the gas's kinetic energy rose 100×).
 
 use super::normal_mode::{square_lattice_image, DropMode, Fluid};
 use super::{advance, ValidationError};
