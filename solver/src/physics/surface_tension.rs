@@ -155,7 +155,11 @@
 //! Δt: the surface-tension limit of [`crate::physics::timestep`] is C_st √(ρ h³/(2πσ)) with ρ the
 //! phase density; Brackbill's capillary limit uses the mean density of the pair, so
 //! [`SurfaceTension::dt_coefficient`] hands it σ_eff = max_ab σ_ab ρ_min / ρ̄_ab, which makes
-//! the limit of the lightest phase equal to √(ρ̄_ab h³/(2πσ_ab)) of the critical pair.
+//! the limit of the lightest phase equal to √(ρ̄_ab h³/(2πσ_ab)) of the critical pair. The
+//! equal split of step 1 leaves it so: a capillary wave's inertia is that of both phases
+//! (ω² = σk³/(ρ_a + ρ_b)), and a gas band particle's half of the force is held by the pressure
+//! jump it carries, a balance the acoustic limit already resolves (the ratio-770 drop at both
+//! resolutions, the atomizer restart and the demo's bag ran at their acoustic Δt).
 
 use crate::kernel::Kernel;
 use crate::math::{dot, norm, Real, Vector};

@@ -40,6 +40,23 @@
 //! [`crate::physics::surface_tension`], step 5) has the same early period (0.444) but, its
 //! amplitude at the noise level after t ≈ 0.8, fits 0.4445 (7.0 %) over t ≤ 1.5.
 //!
+//! **The ratio-1 check at full resolution (session 8): a figure of the late noise.** After the
+//! equal split of the surface force (which at ratio 1 moves each side's share by the old
+//! weight's density error, ≈ 0.5 %), the full-resolution fit over t ≤ 1.5 reads T = 0.4489,
+//! 7.57 % short of T_ref (β = 2.44, rms residual 20 %; 0.25 % before). Fitted over the
+//! first periods, where the mode stands out (samples every 0.005, SciPy least squares of the
+//! same model), T = 0.4508 / 0.4581 / 0.4534 over
+//! t ≤ 0.5 / 0.7 / 0.9 (rms residual 3–10 %, β 1.4–2.2) at R/dx = 25 and 0.4387 / 0.4504 /
+//! 0.4595 (β 0.54–0.63) at R/dx = 12.5 (session 7, before the split: 0.449 over t ≤ 0.7): within 0.5–2 % of Lamb's inviscid period at the run's
+//! radius (0.449 and 0.442) and 5–8 % short of the viscous normal mode. The normal mode's 8 %
+//! longer period comes from the interfacial vorticity layer, δ = √(ν/ω) ≈ 0.02 = 2 dx at
+//! R/dx = 25 (1 dx at 12.5): thinner than the kernel's support (2.6 dx), so these resolutions
+//! do not resolve it, oscillate at Lamb's period and damp at a resolution-dependent rate (0.6
+//! at R/dx = 12.5, 1.4–2.4 at 25, theory 0.86). The passes of before (3.2 %, 0.25 %) came from
+//! fits whose late, noise-level part happened to sit near T_ref. A ratio-1 check that means
+//! something needs the layer resolved (R/dx ≳ 100, or a lower viscosity with the spurious
+//! currents under control) or a reference for the unresolved layer; not done yet.
+//!
 //! **The ratio-770 drop's growing mode 2 (sessions 7–8: found and fixed).** Until session 8
 //! `validate --only oscillating-droplet-ratio770-2d` fitted T = 11.78 at R/dx = 25 (31.4 %
 //! long; 9.12 % at R/dx = 12.5) because the swings of I_xx − I_yy grew (≈ × 1.5 per
