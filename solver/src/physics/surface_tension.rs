@@ -32,7 +32,8 @@
 //!      held by the pressure jump they also carry (max |v| 0.17–0.22 against 0.02–0.03
 //!      before, all in the gas band; density error 1.3–1.5 %). The atomizer with the equal
 //!      split, restarted from the coarse run at 11.38 ms, detaches its ligament at 11.44 ms
-//!      instead of 11.50 ms and runs to 11.8 ms with the same speeds and density errors;//!    - the *geometric gradient* n_i = Σ_j V_j c_j ∇_i W_ij, whose direction is the interface
+//!      instead of 11.50 ms and runs to 11.8 ms with the same speeds and density errors;
+//!    - the *geometric gradient* n_i = Σ_j V_j c_j ∇_i W_ij, whose direction is the interface
 //!      normal pointing out of i's phase;
 //!    - the *wall gradient* w_i = Σ_{j wall} V_j ∇_i W_ij (points into the wall).
 //! 2. **Filtered normals.** The direction of n_i is replaced by that of its Shepard-type
