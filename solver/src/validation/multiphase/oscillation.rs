@@ -105,8 +105,9 @@ use std::time::Instant;
 /// Liquid particles with a gas particle within this many dx make the interface band of
 /// [`interface_gap`].
 const GAP_BAND: Real = 1.8;
-/// The interface-closure bar (in dx): a quarter spacing above the lattice's 1 dx (the closed
-/// interfaces measure 1.02–1.04 dx, the void of session 8 1.69 dx).
+/// The interface-closure bar (in dx): a quarter spacing above the lattice's 1 dx. The closed
+/// interfaces of the oscillating drops measure 1.06–1.15 dx at the end of their runs (both
+/// ratios, both resolutions; 1.02–1.04 dx mid-run), the void of session 8 1.69 dx.
 const GAP_BAR: Real = 1.25;
 
 /// The median, over the liquid particles with a gas particle within [`GAP_BAND`] dx, of the
