@@ -97,7 +97,7 @@ use super::{
     drop_radius, drop_resolution, liquid, liquid_centre, offset, start, surface_tension_of,
 };
 use crate::case::{Case, FluidKind};
-use crate::math::Real;
+use crate::math::{norm, Real};
 use crate::validation::{Check, Measurement, Plot, Series, Unit};
 use std::f64::consts::PI;
 use std::time::Instant;
@@ -123,10 +123,7 @@ fn interface_gap(sim: &super::Sim<2>, dx: Real) -> (Real, Real) {
         among
             .iter()
             .filter(|&&j| j != i)
-            .map(|&j| {
-                let o = offset(sim, &sim.parts.pos[j], &sim.parts.pos[i]);
-                (o[0] * o[0] + o[1] * o[1]).sqrt()
-            })
+            .map(|&j| norm(&offset(sim, &sim.parts.pos[j], &sim.parts.pos[i])))
             .fold(Real::INFINITY, Real::min)
     };
     let mut cross = Vec::new();
