@@ -36,10 +36,11 @@ fn square_droplet_relaxes_to_a_circle() {
     assert_passed(&square_droplet(&case).unwrap());
 }
 
-/// CI size R/dx = 12.5: the fitted damped period is 3.7 % short of the linear viscous theory of
-/// the drop in its box (3.2 % before session 8's equal split of the surface force; 1.1 % short
-/// of the theory at the full R/dx = 25). Both oscillation tests also check that the interface
-/// stays closed (no void between the phases, `validation::multiphase::oscillation`).
+/// CI size R/dx = 12.5: the fitted damped period is 3.7 % off Lamb's period at the drop's
+/// radius as run (damped at the fitted rate; −1.8 % at the full R/dx = 25), and 3.7 % short of
+/// the linear viscous theory of the drop in its box, whose vorticity layer these resolutions
+/// do not resolve (`validation::multiphase::oscillation`). Both oscillation tests also check
+/// that the interface stays closed (no void between the phases).
 #[test]
 fn oscillating_droplet_period_density_ratio_1() {
     let case = sample("oscillating-droplet-2d", Some(0.02)).unwrap();

@@ -9,17 +9,39 @@
 //! q(t) ≈ e^{−βt} (A cos ωt + B sin ωt) + C₀ + C₁ t over the whole run uses every sample and is
 //! insensitive to both.
 //!
-//! The reference (session 5): the fitted damped period 2π/ω_d is compared with the damped
-//! period of the linear theory of the drop as run, [`super::normal_mode`]: viscous, in its
-//! periodic box, with the drop's radius and density as run (Σ V and Σ m of the liquid averaged
-//! over the samples; the lattice disc and its Laplace compression make R 0.2484 at dx = 0.01
-//! and 0.2458 at dx = 0.02 instead of 0.25). Lamb's inviscid unbounded period is the limit of
-//! that theory and is shown beside it. Why: at ratio 1 (ν = 0.005) the theory's period is 8.0 %
-//! longer than Lamb's (5.7 % from the interface's vorticity layer, 2.2 % from the box's images;
-//! β = 0.85); at ratio 770 only 1.2 % (β = 0.056). The SPH drop, once its mode stands out of
-//! the spurious currents (strain rate a = 3, see the sample), converges to the viscous theory,
-//! not to Lamb's: fitted ω_d 13.59 at R/dx = 12.5 and 12.97 at R/dx = 25 against the theory's
-//! 12.83 (R = 0.25), i.e. +6.4 % from Lamb's period at R/dx = 25 and −1.1 % from the theory.
+//! **The reference (session 10): Lamb's period, as the issue states it.** The fitted damped
+//! period 2π/ω_d is compared with Lamb's ω_L² = 6σ/((ρ_l + ρ_g) R³) at the drop's radius and
+//! liquid density as run (Σ V and Σ m of the liquid averaged over the samples; the lattice
+//! disc and its Laplace compression make R 0.2484 at dx = 0.01 and 0.2458 at dx = 0.02 instead
+//! of 0.25), taken as a damped oscillator at the fitted rate: T_Lamb = 2π/√(ω_L² − β²). The
+//! linear viscous normal mode of the drop in its periodic box ([`super::normal_mode`], the
+//! reference of sessions 5–9, T_ref in the paragraphs below) is printed beside it. Why Lamb's: the normal mode's period is
+//! 8.0 % longer than Lamb's at ratio 1 (5.7 % from the interfacial vorticity layer, 2.2 % from
+//! the box's images; 1.2 % at ratio 770), and the layer, δ = √(ν/ω) ≈ 0.02, is 1–2 dx thick at
+//! these resolutions, thinner than the kernel's support (2.6 dx): the SPH drop does not
+//! resolve it and oscillates at Lamb's period (the session-8 paragraph below). A check against
+//! the normal mode then reads whichever part of the signal happens to sit near it. Measured
+//! (session 10, ratio 1, the committed model; each window a separate fit of the same run,
+//! against Lamb's period damped at that window's β):
+//!
+//! | window t ≤      | 0.45   | 0.5    | 0.7    | 0.9    | 1.1    | 1.5 (the check) |
+//! |-----------------|--------|--------|--------|--------|--------|-----------------|
+//! | R/dx = 12.5     | −2.8 % | −1.7 % | +1.6 % | +3.8 % | +4.6 % | +3.7 % (β 0.60) |
+//! | R/dx = 25       | −3.8 % | −1.0 % | +1.0 % | −0.5 % | −0.9 % | −1.8 % (β 2.44) |
+//!
+//! So the drop's period is Lamb's within ±5 % in every window, with a window spread of ±3 %;
+//! against the viscous normal mode the same fits are 3.7 % and 7.6 % short (over t ≤ 1.5). The
+//! check fits the whole run (the most samples; the early windows hold 1–1.5 periods). At
+//! ratio 770 the full-resolution fit of session 8 (T = 8.236, β 0.078, R = 0.2485,
+//! ρ_l = 776.5) is 7.6 % short of Lamb's damped period (8.12 % of the normal mode's): the drop
+//! is stiff, as its static curvature bias says (+11 % in 2D, [`crate::physics::surface_tension`]
+//! step 5).
+//!
+//! Sessions 5–9 compared with the normal mode because the SPH drop, fitted over t ≤ 1.5 at the
+//! strain rate a = 3, gave ω_d 13.59 at R/dx = 12.5 and 12.97 at R/dx = 25 against the theory's
+//! 12.83 (R = 0.25), i.e. +6.4 % from Lamb's period at R/dx = 25 and −1.1 % from the theory;
+//! the session-8 paragraph below shows that those figures came from the late, noise-level part
+//! of the signal.
 //!
 //! Figures (fit, t ≤ 1.5, ratio 1) of before: the CSF of before the band-averaged curvature of
 //! [`crate::physics::surface_tension`] gives 5.0 % at R/dx = 12.5 (rms residual of the fit
@@ -53,9 +75,9 @@
 //! R/dx = 25 (1 dx at 12.5): thinner than the kernel's support (2.6 dx), so these resolutions
 //! do not resolve it, oscillate at Lamb's period and damp at a resolution-dependent rate (0.6
 //! at R/dx = 12.5, 1.4–2.4 at 25, theory 0.86). The passes of before (3.2 %, 0.25 %) came from
-//! fits whose late, noise-level part happened to sit near T_ref. A ratio-1 check that means
-//! something needs the layer resolved (R/dx ≳ 100, or a lower viscosity with the spurious
-//! currents under control) or a reference for the unresolved layer; not done yet.
+//! fits whose late, noise-level part happened to sit near T_ref. Hence session 10's reference,
+//! Lamb's (above); checking the viscous correction would need the layer resolved (R/dx ≳ 100,
+//! or a lower viscosity with the spurious currents under control).
 //!
 //! **The ratio-770 drop's growing mode 2 (sessions 7–8: found and fixed).** Until session 8
 //! `validate --only oscillating-droplet-ratio770-2d` fitted T = 11.78 at R/dx = 25 (31.4 %
@@ -294,10 +316,10 @@ pub fn mode_of(case: &Case) -> Result<DropMode, ValidationError> {
 }
 
 /// Oscillating droplet (2D, mode 2), started by a planar strain velocity: the damped angular
-/// frequency ω_d of I_xx − I_yy of the liquid, fitted as in the module doc, against the
-/// linear viscous normal mode of the case's drop in its box ([`super::normal_mode`]); Lamb's
-/// inviscid unbounded ω² = 6σ / ((ρ_l + ρ_g) R³) and the fitted and predicted damping are
-/// shown beside it. `bar`: 5 % at density ratio 1, 10 % at 770.
+/// frequency ω_d of I_xx − I_yy of the liquid, fitted as in the module doc, against Lamb's
+/// ω_L² = 6σ / ((ρ_l + ρ_g) R³) at the drop's R and ρ_l as run, damped at the fitted rate; the
+/// linear viscous normal mode of the drop in its box ([`super::normal_mode`]) and its damping
+/// are shown beside it. `bar`: 5 % at density ratio 1, 10 % at 770.
 pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, ValidationError> {
     let t0 = Instant::now();
     let nominal = mode_of(case)?;
@@ -342,34 +364,45 @@ pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, Valida
             "the linear theory of the drop has no oscillating mode 2",
         ))
     })?;
-    let omega = nominal.lamb_omega();
-    let lamb = 2.0 * PI / omega;
-    let period = 2.0 * PI / theory.im;
-    let fit = fit_damped_oscillation(&signal, theory.im);
+    let omega = mode.lamb_omega();
+    let fit = fit_damped_oscillation(&signal, omega);
     let measured = 2.0 * PI / fit.omega;
+    // Lamb's oscillator, damped at the rate the drop shows: ω_d² = ω_L² − β².
+    let lamb = 2.0 * PI / (omega * omega - fit.damping * fit.damping).max(0.0).sqrt();
+    let period = 2.0 * PI / theory.im;
     let scale = signal.iter().map(|p| p.1.abs()).fold(0.0, Real::max);
     let (gap, spacing) = interface_gap(&sim, case.dx);
+    let curve = |f: &dyn Fn(Real) -> Real| -> Vec<(Real, Real)> {
+        (0..=400)
+            .map(|k| {
+                let t = case.time.end_time * k as Real / 400.0;
+                (t / lamb, f(t))
+            })
+            .collect()
+    };
     Ok(Measurement {
         case: case.name.clone(),
         checks: vec![
             Check {
                 quantity: format!(
-                "|T − T_ref| / T_ref, T = 2π/ω_d = {measured:.4} from the damped-cosine fit of \
-                 I_xx − I_yy over t ≤ {} (β = {:.3}, theory {:.3}; rms residual {:.1} %; \
-                 {:+.2} % from Lamb's inviscid unbounded T = {lamb:.4})",
-                case.time.end_time,
-                fit.damping,
-                -theory.re,
-                100.0 * fit.residual,
-                100.0 * (measured / lamb - 1.0),
-            ),
+                    "|T − T_Lamb| / T_Lamb, T = 2π/ω_d = {measured:.4} from the damped-cosine fit \
+                     of I_xx − I_yy over t ≤ {} (β = {:.3}, theory {:.3}; rms residual \
+                     {:.1} %; {:+.2} % from the linear viscous mode 2 of the drop in its box, \
+                     T = {period:.4})",
+                    case.time.end_time,
+                    fit.damping,
+                    -theory.re,
+                    100.0 * fit.residual,
+                    100.0 * (measured / period - 1.0),
+                ),
                 reference: format!(
-                "linear viscous mode 2 of the drop (R = {:.4}, ρ_l = {:.4} as run) in its box: \
-                 T_ref = {period:.4}",
-                mode.radius, mode.inner.density
-            ),
+                    "Lamb's ω_L² = 6σ/((ρ_l + ρ_g) R³) at the drop's R = {:.4} and \
+                     ρ_l = {:.4} as run, damped at the fitted β: T_Lamb = 2π/√(ω_L² − β²) = \
+                     {lamb:.4}",
+                    mode.radius, mode.inner.density
+                ),
                 bar,
-                measured: (measured - period).abs() / period,
+                measured: (measured - lamb).abs() / lamb,
                 unit: Unit::Percent,
             },
             Check {
@@ -392,35 +425,22 @@ pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, Valida
         wall_seconds: t0.elapsed().as_secs_f64(),
         plot: Some(Plot {
             title: format!("{}: (I_xx − I_yy) over time", case.name),
-            x_label: "t / T_ref".into(),
+            x_label: "t / T_Lamb".into(),
             y_label: "(I_xx − I_yy) / max".into(),
             series: vec![
                 Series {
                     label: "simulation".into(),
-                    points: signal
-                        .iter()
-                        .map(|&(t, q)| (t / period, q / scale))
-                        .collect(),
+                    points: signal.iter().map(|&(t, q)| (t / lamb, q / scale)).collect(),
                     markers: false,
                 },
                 Series {
-                    label: "e^{−βt} sin(ω_d t), linear theory".into(),
-                    points: (0..=400)
-                        .map(|k| {
-                            let t = case.time.end_time * k as Real / 400.0;
-                            (t / period, (theory.re * t).exp() * (theory.im * t).sin())
-                        })
-                        .collect(),
+                    label: "e^{−βt} sin(ω_d t), Lamb's ω damped at the fitted β".into(),
+                    points: curve(&|t| (-fit.damping * t).exp() * (2.0 * PI * t / lamb).sin()),
                     markers: false,
                 },
                 Series {
-                    label: "sin(ωt), Lamb's inviscid ω".into(),
-                    points: (0..=400)
-                        .map(|k| {
-                            let t = case.time.end_time * k as Real / 400.0;
-                            (t / period, (omega * t).sin())
-                        })
-                        .collect(),
+                    label: "e^{−βt} sin(ω_d t), linear viscous theory in the box".into(),
+                    points: curve(&|t| (theory.re * t).exp() * (theory.im * t).sin()),
                     markers: false,
                 },
             ],
