@@ -32,8 +32,8 @@
 //! So the drop's period is Lamb's within ±5 % in every window, with a window spread of ±3 %;
 //! against the viscous normal mode the same fits are 3.7 % and 7.6 % short (over t ≤ 1.5). The
 //! check fits the whole run (the most samples; the early windows hold 1–1.5 periods). At
-//! ratio 770 the full-resolution fit of session 8 (T = 8.236, β 0.078, R = 0.2485,
-//! ρ_l = 776.5) is 7.6 % short of Lamb's damped period (8.12 % of the normal mode's): the drop
+//! ratio 770 the full-resolution fit (T = 8.236, β 0.078, R = 0.2485, ρ_l = 776.5; `sph-solve
+//! validate`, session 10) is 7.57 % short of Lamb's damped period (8.12 % of the normal mode's), 5.92 % at R/dx = 12.5: the drop
 //! is stiff, as its static curvature bias says (+11 % in 2D, [`crate::physics::surface_tension`]
 //! step 5).
 //!
