@@ -9,20 +9,20 @@
 //! q(t) ≈ e^{−βt} (A cos ωt + B sin ωt) + C₀ + C₁ t over the whole run uses every sample and is
 //! insensitive to both.
 //!
-//! **The reference (session 10): Lamb's period, as the issue states it.** The fitted damped
-//! period 2π/ω_d is compared with Lamb's ω_L² = 6σ/((ρ_l + ρ_g) R³) at the drop's radius and
-//! liquid density as run (Σ V and Σ m of the liquid averaged over the samples; the lattice
-//! disc and its Laplace compression make R 0.2484 at dx = 0.01 and 0.2458 at dx = 0.02 instead
-//! of 0.25), taken as a damped oscillator at the fitted rate: T_Lamb = 2π/√(ω_L² − β²). The
-//! linear viscous normal mode of the drop in its periodic box ([`super::normal_mode`], the
-//! reference of sessions 5–9, T_ref in the paragraphs below) is printed beside it. Why Lamb's: the normal mode's period is
-//! 8.0 % longer than Lamb's at ratio 1 (5.7 % from the interfacial vorticity layer, 2.2 % from
-//! the box's images; 1.2 % at ratio 770), and the layer, δ = √(ν/ω) ≈ 0.02, is 1–2 dx thick at
-//! these resolutions, thinner than the kernel's support (2.6 dx): the SPH drop does not
-//! resolve it and oscillates at Lamb's period (the session-8 paragraph below). A check against
-//! the normal mode then reads whichever part of the signal happens to sit near it. Measured
-//! (session 10, ratio 1, the committed model; each window a separate fit of the same run,
-//! against Lamb's period damped at that window's β):
+//! **The reference (session 10): Lamb's period, as the issue states it.** The fitted damped period
+//! 2π/ω_d is compared with Lamb's ω_L² = 6σ/((ρ_l + ρ_g) R³) at the drop's radius and liquid
+//! density as run (Σ V and Σ m of the liquid averaged over the samples; the lattice disc and its
+//! Laplace compression make R 0.2484 at dx = 0.01 and 0.2458 at dx = 0.02 instead of 0.25), taken
+//! as a damped oscillator at the fitted rate: T_Lamb = 2π/√(ω_L² − β²). The linear viscous normal
+//! mode of the drop in its periodic box ([`super::normal_mode`], the reference of sessions 5–9,
+//! T_ref in the paragraphs below) is printed beside it. Why Lamb's: the normal mode's period is
+//! 8.0 % longer than Lamb's at ratio 1 (5.7 % from the interfacial vorticity layer, 2.2 % from the
+//! box's images; 1.2 % at ratio 770), and the layer, δ = √(ν/ω) ≈ 0.02, is 1–2 dx thick at these
+//! resolutions, thinner than the kernel's support (2.6 dx): the SPH drop does not resolve it and
+//! oscillates at Lamb's period (the session-8 paragraph below). A check against the normal mode
+//! then reads whichever part of the signal happens to sit near it. Measured (session 10, ratio 1,
+//! the committed model; each window a separate fit of the same run, against Lamb's period damped at
+//! that window's β):
 //!
 //! | window t ≤      | 0.45   | 0.5    | 0.7    | 0.9    | 1.1    | 1.5 (the check) |
 //! |-----------------|--------|--------|--------|--------|--------|-----------------|
@@ -31,11 +31,11 @@
 //!
 //! So the drop's period is Lamb's within ±5 % in every window, with a window spread of ±3 %;
 //! against the viscous normal mode the same fits are 3.7 % and 7.6 % short (over t ≤ 1.5). The
-//! check fits the whole run (the most samples; the early windows hold 1–1.5 periods). At
-//! ratio 770 the full-resolution fit (T = 8.236, β 0.078, R = 0.2485, ρ_l = 776.5; `sph-solve
-//! validate`, session 10) is 7.57 % short of Lamb's damped period (8.12 % of the normal mode's), 5.92 % at R/dx = 12.5: the drop
-//! is stiff, as its static curvature bias says (+11 % in 2D, [`crate::physics::surface_tension`]
-//! step 5).
+//! check fits the whole run (the most samples; the early windows hold 1–1.5 periods). At ratio 770
+//! the full-resolution fit (T = 8.236, β 0.078, R = 0.2485, ρ_l = 776.5; `sph-solve validate`,
+//! session 10) is 7.57 % short of Lamb's damped period (8.12 % of the normal mode's), 5.92 % at
+//! R/dx = 12.5: the drop is stiff, as its static curvature bias says (+11 % in 2D,
+//! [`crate::physics::surface_tension`] step 5).
 //!
 //! Sessions 5–9 compared with the normal mode because the SPH drop, fitted over t ≤ 1.5 at the
 //! strain rate a = 3, gave ω_d 13.59 at R/dx = 12.5 and 12.97 at R/dx = 25 against the theory's
@@ -63,21 +63,20 @@
 //! amplitude at the noise level after t ≈ 0.8, fits 0.4445 (7.0 %) over t ≤ 1.5.
 //!
 //! **The ratio-1 check at full resolution (session 8): a figure of the late noise.** After the
-//! equal split of the surface force (which at ratio 1 moves each side's share by the old
-//! weight's density error, ≈ 0.5 %), the full-resolution fit over t ≤ 1.5 reads T = 0.4489,
-//! 7.57 % short of T_ref (β = 2.44, rms residual 20 %; 0.25 % before). Fitted over the
-//! first periods, where the mode stands out (samples every 0.005, SciPy least squares of the
-//! same model), T = 0.4508 / 0.4581 / 0.4534 over
-//! t ≤ 0.5 / 0.7 / 0.9 (rms residual 3–10 %, β 1.4–2.2) at R/dx = 25 and 0.4387 / 0.4504 /
-//! 0.4595 (β 0.54–0.63) at R/dx = 12.5 (session 7, before the split: 0.449 over t ≤ 0.7): within 0.5–2 % of Lamb's inviscid period at the run's
-//! radius (0.449 and 0.442) and 5–8 % short of the viscous normal mode. The normal mode's 8 %
-//! longer period comes from the interfacial vorticity layer, δ = √(ν/ω) ≈ 0.02 = 2 dx at
-//! R/dx = 25 (1 dx at 12.5): thinner than the kernel's support (2.6 dx), so these resolutions
-//! do not resolve it, oscillate at Lamb's period and damp at a resolution-dependent rate (0.6
-//! at R/dx = 12.5, 1.4–2.4 at 25, theory 0.86). The passes of before (3.2 %, 0.25 %) came from
-//! fits whose late, noise-level part happened to sit near T_ref. Hence session 10's reference,
-//! Lamb's (above); checking the viscous correction would need the layer resolved (R/dx ≳ 100,
-//! or a lower viscosity with the spurious currents under control).
+//! equal split of the surface force (which at ratio 1 moves each side's share by the old weight's
+//! density error, ≈ 0.5 %), the full-resolution fit over t ≤ 1.5 reads T = 0.4489, 7.57 % short of
+//! T_ref (β = 2.44, rms residual 20 %; 0.25 % before). Fitted over the first periods, where the
+//! mode stands out (samples every 0.005, SciPy least squares of the same model), T = 0.4508 /
+//! 0.4581 / 0.4534 over t ≤ 0.5 / 0.7 / 0.9 (rms residual 3–10 %, β 1.4–2.2) at R/dx = 25 and
+//! 0.4387 / 0.4504 / 0.4595 (β 0.54–0.63) at R/dx = 12.5 (session 7, before the split: 0.449 over t
+//! ≤ 0.7): within 0.5–2 % of Lamb's inviscid period at the run's radius (0.449 and 0.442) and 5–8 %
+//! short of the viscous normal mode. The normal mode's 8 % longer period comes from the interfacial
+//! vorticity layer, δ = √(ν/ω) ≈ 0.02 = 2 dx at R/dx = 25 (1 dx at 12.5): thinner than the kernel's
+//! support (2.6 dx), so these resolutions do not resolve it, oscillate at Lamb's period and damp at
+//! a resolution-dependent rate (0.6 at R/dx = 12.5, 1.4–2.4 at 25, theory 0.86). The passes of
+//! before (3.2 %, 0.25 %) came from fits whose late, noise-level part happened to sit near T_ref.
+//! Hence session 10's reference, Lamb's (above); checking the viscous correction would need the
+//! layer resolved (R/dx ≳ 100, or a lower viscosity with the spurious currents under control).
 //!
 //! **The ratio-770 drop's growing mode 2 (sessions 7–8: found and fixed).** Until session 8
 //! `validate --only oscillating-droplet-ratio770-2d` fitted T = 11.78 at R/dx = 25 (31.4 %
