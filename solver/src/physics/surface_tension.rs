@@ -69,7 +69,11 @@
 //!    tangential gradient of a unit normal field (all a circle's normals have) is then divided
 //!    by a too-large tr M_i / D: the curvature comes out high. This is the +11.4 % / +11.6 %
 //!    (2D, R/dx = 12.5 / 25) and +8.5 % (3D, R/dx = 7.5) bias of the static droplet's
-//!    time-averaged jump. Measured in session 6 on the lattice drops at t = 0 (2D, R/dx =
+//!    time-averaged jump. Those averages (and the checks' end-of-run readings) come from runs
+//!    that end before the jump has settled: run on (session 10, R/dx = 12.5, to t = 8) the
+//!    2D jump passes +2.85 % at the sample's end t = 1 on its way up and settles at +14–16 %
+//!    from t ≈ 2.5 (mean 14.7 % over t = 4–8); 3D (R/dx = 7.5) −0.55 % at t = 0.6, +10.9 %
+//!    at t = 2.4. Measured in session 6 on the lattice drops at t = 0 (2D, R/dx =
 //!    12.5 / 25): κ R of the particles within dx inside the circle 1.40 / 1.50 before step 6
 //!    and 1.26 / 1.27 after it (outside: 1.19 / 1.19 after it); the force-implied jump
 //!    Σ_i F_i·r̂_i / (2π r_i) is 1.134 / 1.121 σ/R (3D: 1.068 × 2σ/R), and the discrete ∫δ
