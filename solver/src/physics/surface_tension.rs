@@ -6,10 +6,18 @@
 //! 1. **Colour gradients** (one pair loop). The colour of particle j seen from particle i is
 //!    c_j = 1 if j is a fluid of another phase than i, else 0 (walls count as i's own phase, so
 //!    they create no interface). With volumes V = 1/σ (number density) and ∇_i W_ij = F r_ij:
-//!    - the *force gradient* g_i = (1/V_i) Σ_j σ_ab ½ (V_i² + V_j²) ∇_i W_ij (the plain
-//!      kernel gradient, no correction matrix; see step 5 for the renormalized one tried), with
+//!    - the *force gradient* g_i = L_i⁻¹ (1/V_i) Σ_j σ_ab ½ (V_i² + V_j²) ∇_i W_ij, with
 //!      σ_ab the coefficient of the phase pair (so several phase pairs are summed into one
-//!      vector; exact for two phases). The ½ splits the jump equally between the two sides of
+//!      vector; exact for two phases) and the renormalization L_i = −Σ_j V_j r_ij ⊗ ∇_i W_ij
+//!      over *every* neighbour j of i (same phase, other phase and wall: one extra walk of the
+//!      whole fluid list, which holds the fluid–wall pairs, for the owned particles that get
+//!      a force, κ_i ≠ 0 after step 6; `renormalize_force_grad`). L_i is 0.964 / 0.970 × I on
+//!      the 2D / 3D lattice (see step 5) and further from I on a disordered support; the
+//!      renormalization makes the gradient moment exact (an earlier session measured the
+//!      discrete ∫δ of the 2D drops at R/dx = 12.5 / 25: 0.991 / 0.998 with it, 0.955 / 0.962
+//!      without). Where L_i is ill-conditioned (|det L_i| ≤ [`MOMENT_CONDITION`]
+//!      (tr L_i / D)^D) or tr L_i ≤ 0, g_i is not renormalized. The ½ splits the jump equally
+//!      between the two sides of
 //!      the interface *at any density ratio*, because the sum-form pressure term of
 //!      [`crate::physics::forces`] puts the pressure jump equally on both sides: on a regular
 //!      support the pressure force of a band particle is (p_l − p_g) V² Σ_{j across} ∇W on the
@@ -59,15 +67,23 @@
 //!    on the wall plane (the direction along the wall away from the phase). The curvature of the
 //!    corrected normals then bends the interface until it meets the wall at θ; surface tension
 //!    does the rest, as in Wieth et al.
-//! 5. **Curvature** by the reproducing divergence over resolved neighbours:
-//!    κ_i = ∇·n̂_i = D Σ_j (n̂_i − s_ij n̂_j)·∇_i W_ij V_j / Σ_j r_ij·∇_i W_ij V_j, with
-//!    s_ij = +1 for the same phase and −1 across the interface (the other phase's normals point
-//!    the other way). The denominator makes the divergence exact for linear normal fields even
-//!    with the truncated support at the interface — but only where the moment
-//!    M_i = Σ_j V_j F_ij r_ij ⊗ r_ij is isotropic, and a band particle's support of resolved
-//!    neighbours is a strip across the interface, short in the normal direction. The
-//!    tangential gradient of a unit normal field (all a circle's normals have) is then divided
-//!    by a too-large tr M_i / D: the curvature comes out high. This is the +11.4 % / +11.6 %
+//! 5. **Curvature** by the tensor (renormalized) divergence over resolved neighbours
+//!    (Bonet & Lok 1999, CMAME 180:97, applied to the divergence):
+//!    κ_i = ∇·n̂_i = tr(M_i⁻¹ T_i), M_i = Σ_j V_j F_ij r_ij ⊗ r_ij,
+//!    T_i = Σ_j V_j F_ij (n̂_i − s_ij n̂_j) ⊗ r_ij (∇_i W_ij = F_ij r_ij), summed over the
+//!    resolved band pairs, with s_ij = +1 for the same phase and −1 across the interface (the
+//!    other phase's normals point the other way). It is exact for linear normal fields on any
+//!    support, the strip-shaped one of a band particle included. Where M_i is nearly singular
+//!    (|det M_i| ≤ [`MOMENT_CONDITION`] (|tr M_i| / D)^D: a rim particle with few, nearly
+//!    collinear resolved neighbours) the scalar form D tr T_i / tr M_i =
+//!    D Σ_j (n̂_i − s_ij n̂_j)·∇_i W_ij V_j / Σ_j r_ij·∇_i W_ij V_j is used, and κ_i = 0 where
+//!    tr M_i ≥ 0 (no resolved neighbour). Why not the scalar form everywhere (the model before
+//!    this change): its denominator makes the divergence exact for linear normal fields even
+//!    with the truncated support at the interface — but only where M_i is isotropic, and a
+//!    band particle's support of resolved neighbours is a strip across the interface, short in
+//!    the normal direction. The tangential gradient of a unit normal field (all a circle's
+//!    normals have) is then divided by a too-large tr M_i / D: the curvature comes out high.
+//!    This is the +11.4 % / +11.6 %
 //!    (2D, R/dx = 12.5 / 25) and +8.5 % (3D, R/dx = 7.5) bias of the static droplet's
 //!    time-averaged jump. Those averages (and the checks' end-of-run readings) come from runs
 //!    that end before the jump has settled: run on (session 10, R/dx = 12.5, to t = 8) the
@@ -81,13 +97,32 @@
 //!    kernel-gradient moment −Σ_j V_j x_j ∂_x W_ij of the lattice is 0.964 (2D) and 0.970 (3D)
 //!    for Wendland C2 at h = 1.3 dx with V = 1/σ, so the colour-gradient integral is 4 % short
 //!    and the curvature alone (δ-weighted 1.19 / 1.17 × 1/R) makes the excess.
-//!    Measured and not kept (yet): the tensor form κ_i = tr(M_i⁻¹ T_i) with
-//!    T_i = Σ_j V_j F_ij (n̂_i − s_ij n̂_j) ⊗ r_ij (Bonet & Lok 1999, CMAME 180:97, applied to the
-//!    divergence; exact for linear fields on any support), together with the renormalized force
-//!    gradient g_i ← (−Σ_j V_j r_ij ⊗ ∇_i W_ij)⁻¹ g_i over every neighbour (∫δ 0.991 / 0.998,
-//!    3D 1.015). Time-averaged jumps (second half of the runs): scalar +11.36 % / +11.61 % (2D)
-//!    and +8.47 % (3D CI); tensor alone −3.09 % / −7.34 % and +1.93 %; tensor with a_j² in
-//!    step 6 −2.46 % / −5.74 %; tensor and renormalization +0.15 % / −2.56 % and +4.43 %. But
+//!    Now kept (on the branch `cure-tensor`; two CI tests fail with it, below): the tensor
+//!    form above together with the renormalized force gradient of step 1. Measured at CI size
+//!    (2D R/dx = 12.5, 3D R/dx = 7.5), scalar → tensor + renormalized, with `sph-solve run`
+//!    (mean jump over the outputs, every 0.05, of the second half of each run; the jump builds
+//!    up from zero over t ≈ 1.5–2): `static-droplet-2d` at dx = 0.02 run to t = 8 (mean over
+//!    t ∈ [4, 8]) +14.66 % → +0.09 %, and over t ∈ [0.5, 1] of the sample's run to t = 1,
+//!    still on the build-up, −8.51 % → −22.59 %; `static-droplet-3d` at dx = 1/30 run to
+//!    t = 2.4 (mean over t ∈ [1.2, 2.4]) +11.26 % → +5.84 %, and over t ∈ [0.3, 0.6] of the
+//!    sample's run to t = 0.6 −6.52 % → −10.44 %. The tests (`tests/multiphase.rs`, CI size;
+//!    the static drops read the end-of-run value): static 2D 2.85 % → 13.00 % (bar 5 %: FAILS;
+//!    t = 1 is on the build-up, above), 3D 0.55 % → 6.96 % (bar 10 %), square droplet
+//!    0.67 % → 0.75 %, oscillating drop against Lamb at ratio 1 3.75 % → 2.91 %
+//!    (T = 0.4601 → 0.4566) and at ratio 770 5.92 % → 1.63 % (T = 8.2498 → 8.8650; 1.05 %,
+//!    T = 8.8144, with round-off-level differences in L_i: the figure is that sensitive),
+//!    contact angles 62.1° / 91.6° / 118.4° → 62.6° / 95.0° / 122.8° (the 90° case FAILS its
+//!    5° bar: 1.01 × 5°); the channel and the hydrostatic tank unchanged. Cost (callgrind,
+//!    `sph-solve bench --quick --only two-phase --dim 3`, 12 evaluations): the surface-tension
+//!    pass 3.57e8 → 7.58e8 instructions, the whole run 2.65e9 → 3.08e9 (+16 %); by the line
+//!    counts roughly half of the increase is the extra walk of the whole fluid list for L_i
+//!    (≈ 10 instructions per pair for the flag tests alone) and roughly half the 2 × D² sums
+//!    of M_i and T_i per band pair.
+//!    An earlier session's figures for the same cure (its code was lost): ∫δ 0.991 / 0.998,
+//!    3D 1.015 with the renormalization. Time-averaged jumps (second half of the runs): scalar
+//!    +11.36 % / +11.61 % (2D) and +8.47 % (3D CI); tensor alone −3.09 % / −7.34 % and
+//!    +1.93 %; tensor with a_j² in step 6 −2.46 % / −5.74 %; tensor and renormalization
+//!    +0.15 % / −2.56 % and +4.43 %. But
 //!    with both, the CI oscillating drop (ratio 1) fits T = 0.4445 instead of 0.4623, 7.02 %
 //!    short of the viscous theory (bar 5 %; damping 0.769 against 0.576, theory 0.873), and the
 //!    90° contact angle ends at 94.9° (60° 62.5°, 120° 122.1°; square droplet 0.74 %), and the
@@ -99,7 +134,7 @@
 //!    (phases by the shape; ε = ±0.1, 4 orientations φ × 4 centre offsets, minus the same
 //!    particles as one phase): the cos 2(θ − φ) part of the force-implied jump
 //!    Σ_i F_i·r̂_i cos 2(θ_i − φ) / (π r_i), over the exact σ (n² − 1) ε / R (n = 2), is 1.124 /
-//!    1.140 (R/dx = 12.5 / 25) for this scalar form, 1.167 / 1.183 with the renormalized
+//!    1.140 (R/dx = 12.5 / 25) for the scalar form, 1.167 / 1.183 with the renormalized
 //!    gradient alone, 0.977 / 0.988 with the tensor curvature alone and 1.014 / 1.025 with
 //!    both; per unit mean jump (1.129 / 1.125, 1.172 / 1.167, 0.972 / 0.965, 1.009 / 1.001 ×
 //!    σ/R) it is 1.00–1.02 for every variant. So the mode-2 stiffness follows the mean bias,
@@ -174,6 +209,58 @@ use crate::particles::PhaseTable;
 /// |∇c| h below which an interface normal is not resolved.
 pub const NORMAL_THRESHOLD: Real = 0.05;
 
+/// A moment matrix A is inverted only where |det A| > this × (|tr A| / D)^D (steps 1 and 5);
+/// elsewhere (a rim particle with few, nearly collinear neighbours) the scalar forms are used.
+pub const MOMENT_CONDITION: Real = 0.05;
+
+/// A D × D matrix, row-major.
+type Matrix<const D: usize> = [[Real; D]; D];
+
+/// tr A.
+#[inline]
+fn trace<const D: usize>(a: &Matrix<D>) -> Real {
+    (0..D).map(|k| a[k][k]).sum()
+}
+
+/// A⁻¹ for D = 2 or 3, or `None` where A is (nearly) singular in the sense of
+/// [`MOMENT_CONDITION`] (and for any other D).
+#[inline]
+fn inverse<const D: usize>(a: &Matrix<D>) -> Option<Matrix<D>> {
+    let scale = (trace(a).abs() / D as Real).powi(D as i32);
+    let mut inv = [[0.0; D]; D];
+    let det = match D {
+        2 => {
+            let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+            inv[0][0] = a[1][1];
+            inv[0][1] = -a[0][1];
+            inv[1][0] = -a[1][0];
+            inv[1][1] = a[0][0];
+            det
+        }
+        3 => {
+            for r in 0..3 {
+                for c in 0..3 {
+                    // Cofactor of a[c][r] (the adjugate is the transposed cofactor matrix).
+                    let (r1, r2) = ((c + 1) % 3, (c + 2) % 3);
+                    let (c1, c2) = ((r + 1) % 3, (r + 2) % 3);
+                    inv[r][c] = a[r1][c1] * a[r2][c2] - a[r1][c2] * a[r2][c1];
+                }
+            }
+            a[0][0] * inv[0][0] + a[0][1] * inv[1][0] + a[0][2] * inv[2][0]
+        }
+        _ => return None,
+    };
+    if det.is_nan() || det.abs() <= MOMENT_CONDITION * scale {
+        return None;
+    }
+    for row in inv.iter_mut() {
+        for x in row.iter_mut() {
+            *x /= det;
+        }
+    }
+    Some(inv)
+}
+
 /// Surface-tension coefficients, contact angles and the per-step scratch.
 #[derive(Clone, Debug, Default)]
 pub struct SurfaceTension<const D: usize> {
@@ -194,6 +281,12 @@ pub struct SurfaceTension<const D: usize> {
     filtered: Vec<Vector<D>>,
     numerator: Vec<Real>,
     denominator: Vec<Real>,
+    /// M_i = Σ_j V_j F_ij r_ij ⊗ r_ij of step 5 (and L_i of step 1, before it).
+    moment: Vec<Matrix<D>>,
+    /// T_i = Σ_j V_j F_ij (n̂_i − s_ij n̂_j) ⊗ r_ij of step 5.
+    normal_grad: Vec<Matrix<D>>,
+    /// Particles whose force gradient is renormalized (step 1).
+    renormalize: Vec<bool>,
     curvature: Vec<Real>,
     /// |n_i| of the resolved particles (the weight of step 6).
     magnitude: Vec<Real>,
@@ -330,11 +423,19 @@ impl<const D: usize> SurfaceTension<D> {
         self.interface.gather_band(pairs, &self.resolved);
         self.divergence(kernel, pairs, pos, phase, sigma);
         for i in 0..n_real {
-            if !self.resolved[i] || self.denominator[i] >= 0.0 {
+            let (m, t) = (&self.moment[i], &self.normal_grad[i]);
+            let tr_m = trace(m);
+            if !self.resolved[i] || tr_m >= 0.0 {
                 self.curvature[i] = 0.0;
                 continue;
             }
-            self.curvature[i] = D as Real * self.numerator[i] / self.denominator[i];
+            self.curvature[i] = match inverse(m) {
+                // tr(M⁻¹ T) = Σ_ab (M⁻¹)_ab T_ba.
+                Some(inv) => (0..D)
+                    .map(|a| (0..D).map(|b| inv[a][b] * t[b][a]).sum::<Real>())
+                    .sum(),
+                None => D as Real * trace(t) / tr_m,
+            };
         }
         self.smooth_curvature(
             kernel,
@@ -346,6 +447,7 @@ impl<const D: usize> SurfaceTension<D> {
             ghost_source,
             &mut exchange_normals,
         );
+        self.renormalize_force_grad(kernel, pairs, pos, sigma, n_real);
         for i in 0..n_real {
             if self.curvature[i] == 0.0 {
                 continue;
@@ -516,6 +618,8 @@ impl<const D: usize> SurfaceTension<D> {
         // neighbours); it neither receives nor gives.
         let w0 = kernel.w(0.0);
         let (num, den) = (&mut self.numerator, &mut self.denominator);
+        num.resize(n, 0.0);
+        den.resize(n, 0.0);
         for i in 0..n {
             let [k, a] = [packed[i][0], packed[i][1]];
             let self_weight = if k != 0.0 { w0 / sigma[i] * a } else { 0.0 };
@@ -547,7 +651,79 @@ impl<const D: usize> SurfaceTension<D> {
         }
     }
 
-    /// Step 5 of the module doc: numerator and denominator of the reproducing divergence.
+    /// Step 1 of the module doc, the correction: g_i ← L_i⁻¹ g_i with
+    /// L_i = −Σ_j V_j F_ij r_ij ⊗ r_ij over every neighbour j (fluid of any phase and wall) of
+    /// the owned particles with a nonzero force gradient; where L_i is ill-conditioned
+    /// ([`MOMENT_CONDITION`]) or not positive in trace, g_i is left as it is.
+    fn renormalize_force_grad<K: Kernel<D>>(
+        &mut self,
+        kernel: &K,
+        pairs: &PairList,
+        pos: &[Vector<D>],
+        sigma: &[Real],
+        n_real: usize,
+    ) {
+        let n = pos.len();
+        let flag = &mut self.renormalize;
+        flag.clear();
+        // Only the particles that get a force (κ ≠ 0, which implies a resolved normal).
+        flag.extend(
+            (0..n)
+                .map(|i| i < n_real && self.curvature[i] != 0.0 && self.force_grad[i] != [0.0; D]),
+        );
+        if !flag.iter().any(|&f| f) {
+            return;
+        }
+        let l = &mut self.moment;
+        l.clear();
+        l.resize(n, [[0.0; D]; D]);
+        // Every pair of a flagged particle: the whole fluid list (which holds the fluid–wall
+        // pairs too), each pair tested on its two flags.
+        for &[i, j] in &pairs.fluid {
+            let (i, j) = (i as usize, j as usize);
+            let (fi, fj) = (flag[i], pairs.symmetric && flag[j]);
+            if !(fi || fj) {
+                continue;
+            }
+            let r: Vector<D> = std::array::from_fn(|d| pos[i][d] - pos[j][d]);
+            let f = kernel.grad_factor(norm(&r));
+            // L is symmetric: the upper triangle only, mirrored below.
+            if fi {
+                let (c, li) = (-f / sigma[j], &mut l[i]);
+                for a in 0..D {
+                    for b in a..D {
+                        li[a][b] += c * r[a] * r[b];
+                    }
+                }
+            }
+            if fj {
+                let (c, lj) = (-f / sigma[i], &mut l[j]);
+                for a in 0..D {
+                    for b in a..D {
+                        lj[a][b] += c * r[a] * r[b];
+                    }
+                }
+            }
+        }
+        for i in 0..n_real {
+            if !flag[i] || trace(&l[i]) <= 0.0 {
+                continue;
+            }
+            for a in 1..D {
+                for b in 0..a {
+                    l[i][a][b] = l[i][b][a];
+                }
+            }
+            if let Some(inv) = inverse(&l[i]) {
+                let g = self.force_grad[i];
+                self.force_grad[i] =
+                    std::array::from_fn(|a| (0..D).map(|b| inv[a][b] * g[b]).sum());
+            }
+        }
+    }
+
+    /// Step 5 of the module doc: the moment M_i and the normal-difference tensor T_i of the
+    /// tensor divergence.
     fn divergence<K: Kernel<D>>(
         &mut self,
         kernel: &K,
@@ -557,9 +733,9 @@ impl<const D: usize> SurfaceTension<D> {
         sigma: &[Real],
     ) {
         let n = pos.len();
-        for v in [&mut self.numerator, &mut self.denominator] {
+        for v in [&mut self.moment, &mut self.normal_grad] {
             v.clear();
-            v.resize(n, 0.0);
+            v.resize(n, [[0.0; D]; D]);
         }
         for &[i, j] in self.interface.band(pairs) {
             let (i, j) = (i as usize, j as usize);
@@ -568,20 +744,28 @@ impl<const D: usize> SurfaceTension<D> {
             }
             let s = if phase[i] == phase[j] { 1.0 } else { -1.0 };
             let r: Vector<D> = std::array::from_fn(|d| pos[i][d] - pos[j][d]);
-            let r2 = dot(&r, &r);
-            let f = kernel.grad_factor(r2.sqrt());
+            let f = kernel.grad_factor(norm(&r));
             let (ni, nj) = (&self.normal[i], &self.normal[j]);
-            let mut dn = 0.0;
-            for d in 0..D {
-                dn += (ni[d] - s * nj[d]) * r[d];
-            }
+            let dn: Vector<D> = std::array::from_fn(|d| ni[d] - s * nj[d]);
             let (vi, vj) = (1.0 / sigma[i], 1.0 / sigma[j]);
-            self.numerator[i] += vj * f * dn;
-            self.denominator[i] += vj * f * r2;
+            let ci = vj * f;
+            let (m, t) = (&mut self.moment[i], &mut self.normal_grad[i]);
+            for a in 0..D {
+                for b in 0..D {
+                    m[a][b] += ci * r[a] * r[b];
+                    t[a][b] += ci * dn[a] * r[b];
+                }
+            }
             if pairs.symmetric {
-                // (n̂_j − s n̂_i)·(−r) = s (n̂_i − s n̂_j)·r for s = ±1.
-                self.numerator[j] += vi * f * s * dn;
-                self.denominator[j] += vi * f * r2;
+                // (n̂_j − s n̂_i) ⊗ (−r) = s (n̂_i − s n̂_j) ⊗ r for s = ±1.
+                let cj = vi * f;
+                let (m, t) = (&mut self.moment[j], &mut self.normal_grad[j]);
+                for a in 0..D {
+                    for b in 0..D {
+                        m[a][b] += cj * r[a] * r[b];
+                        t[a][b] += cj * s * dn[a] * r[b];
+                    }
+                }
             }
         }
     }
