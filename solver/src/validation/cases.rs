@@ -142,7 +142,7 @@ pub fn hydrostatic(case: &Case) -> Result<Measurement, ValidationError> {
         ],
         resolution: resolution(case, &sim),
         wall_seconds: t0.elapsed().as_secs_f64(),
-        plot: Some(Plot {
+        plots: vec![Plot {
             title: format!("Hydrostatic tank at t = {:.2} s", sim.time),
             x_label: "depth below the free surface [m]".into(),
             y_label: "pressure [Pa]".into(),
@@ -158,7 +158,7 @@ pub fn hydrostatic(case: &Case) -> Result<Measurement, ValidationError> {
                     markers: false,
                 },
             ],
-        }),
+        }],
     })
 }
 
@@ -202,7 +202,7 @@ pub fn poiseuille(case: &Case) -> Result<Measurement, ValidationError> {
         }],
         resolution: resolution(case, &sim),
         wall_seconds: t0.elapsed().as_secs_f64(),
-        plot: Some(Plot {
+        plots: vec![Plot {
             title: format!("Poiseuille flow at t = {:.2} s", sim.time),
             x_label: "y [m]".into(),
             y_label: "u [m/s]".into(),
@@ -218,7 +218,7 @@ pub fn poiseuille(case: &Case) -> Result<Measurement, ValidationError> {
                     markers: false,
                 },
             ],
-        }),
+        }],
     })
 }
 
@@ -265,7 +265,7 @@ pub fn taylor_green(case: &Case) -> Result<Measurement, ValidationError> {
         }],
         resolution: resolution(case, &sim),
         wall_seconds: t0.elapsed().as_secs_f64(),
-        plot: Some(Plot {
+        plots: vec![Plot {
             title: "Taylor–Green vortex, Re = 100".into(),
             x_label: "t [s]".into(),
             y_label: "E(t) / E(0)".into(),
@@ -289,7 +289,7 @@ pub fn taylor_green(case: &Case) -> Result<Measurement, ValidationError> {
                     markers: false,
                 },
             ],
-        }),
+        }],
     })
 }
 
@@ -341,7 +341,7 @@ pub fn dambreak(case: &Case, bar: Real) -> Result<Measurement, ValidationError> 
         }],
         resolution: resolution(case, &sim),
         wall_seconds: t0.elapsed().as_secs_f64(),
-        plot: Some(Plot {
+        plots: vec![Plot {
             title: "Dam break: surge front".into(),
             x_label: "t [s]".into(),
             y_label: "front position [m]".into(),
@@ -357,7 +357,7 @@ pub fn dambreak(case: &Case, bar: Real) -> Result<Measurement, ValidationError> 
                     markers: true,
                 },
             ],
-        }),
+        }],
     })
 }
 
@@ -413,7 +413,7 @@ pub fn conservation(case: &Case, steps: u64) -> Result<Measurement, ValidationEr
         ],
         resolution: format!("dx = {:e} m, {} particles", case.dx, sim.parts.n_real),
         wall_seconds: t0.elapsed().as_secs_f64(),
-        plot: None,
+        plots: Vec::new(),
     })
 }
 
@@ -507,6 +507,6 @@ pub fn switches(steps: u64) -> Result<Measurement, ValidationError> {
             x_ref.len()
         ),
         wall_seconds: t0.elapsed().as_secs_f64(),
-        plot: None,
+        plots: Vec::new(),
     })
 }

@@ -75,7 +75,8 @@ pub struct Measurement {
     pub checks: Vec<Check>,
     pub resolution: String,
     pub wall_seconds: Real,
-    pub plot: Option<Plot>,
+    /// Drawn as `<case>.png`, `<case>-2.png`, … in this order.
+    pub plots: Vec<Plot>,
 }
 
 impl Measurement {

@@ -97,13 +97,7 @@ fn entries(quick: bool) -> Vec<Entry> {
             Box::new(move || {
                 let mut out = Vec::new();
                 for angle in [60.0, 90.0, 120.0] {
-                    let mut case = sample("contact-angle-2d", dx(0.01, 0.02))?;
-                    // At R/dx = 25 the contact line moves about half as fast as at the CI size:
-                    // at t = 1.5 the 60° and 120° drops are still relaxing (64.6°, 114.5°), at
-                    // t = 3 they have settled (63.5°, 117.4°; 90°: 89.4°).
-                    if !quick {
-                        case.time.end_time = 3.0;
-                    }
+                    let case = sample("contact-angle-2d", dx(0.01, 0.02))?;
                     out.push(contact_angle(&case, angle)?);
                 }
                 Ok(out)
@@ -198,10 +192,16 @@ pub fn run_all(out: &Path, quick: bool, only: &[String]) -> anyhow::Result<()> {
     }
     writeln!(md)?;
     for m in &results {
-        if let Some(p) = &m.plot {
-            let file = format!("{}.png", m.case);
+        if !m.plots.is_empty() {
+            writeln!(md, "## {}\n", m.case)?;
+        }
+        for (k, p) in m.plots.iter().enumerate() {
+            let file = match k {
+                0 => format!("{}.png", m.case),
+                _ => format!("{}-{}.png", m.case, k + 1),
+            };
             plot::draw(p, &out.join(&file)).map_err(|e| anyhow::anyhow!("plot {file}: {e}"))?;
-            writeln!(md, "## {}\n\n![{}]({file})\n", m.case, p.title)?;
+            writeln!(md, "![{}]({file})\n", p.title)?;
         }
     }
     let tmp = out.join(".README.md.tmp");

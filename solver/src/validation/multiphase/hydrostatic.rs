@@ -142,7 +142,7 @@ pub fn two_phase_hydrostatic(case: &Case) -> Result<Measurement, ValidationError
             sim.fluid_count()
         ),
         wall_seconds: t0.elapsed().as_secs_f64(),
-        plot: Some(Plot {
+        plots: vec![Plot {
             title: format!("{}: interface drift over time", case.name),
             x_label: "time (s)".into(),
             y_label: "(y_i(t) − y_i(0)) / dx".into(),
@@ -158,6 +158,6 @@ pub fn two_phase_hydrostatic(case: &Case) -> Result<Measurement, ValidationError
                     markers: false,
                 },
             ],
-        }),
+        }],
     })
 }

@@ -88,48 +88,51 @@ fn max_fluid_speed<const D: usize>(sim: &Sim<D>) -> Real {
     sim.max_speed()
 }
 
-/// Static droplet: the mean pressure inside (r < R − 3h) minus outside (r > R + 3h) against
-/// σ (D − 1)/R (bar 5 % in 2D, 10 % in 3D), and the largest speed after the run as
+/// Static droplet: the Laplace jump Δp = mean p inside (r < R − 3h) minus outside (r > R + 3h)
+/// against σ (D − 1)/R (bar 5 % in 2D, 10 % in 3D), and the largest speed after the run as
 /// Ca = η u_max / σ (goal 1e-3).
 ///
-/// The jump is read at one instant, the end of the run, which needs a settled pressure field.
-/// It is not settled (session 5, `sph-solve validate --only`/`--quick` with the jump averaged
-/// over every step of the second half of the run): in the weakly compressible pressure the
-/// drop's and box's acoustic modes swing the one-step reading with a s.d. of 0.80 (2D,
-/// R/dx = 25, σ/R = 4), 0.97 (2D, R/dx = 12.5) and 1.51 (3D, R/dx = 7.5, 2σ/R = 8), and the
-/// means are +11.6 % (2D, R/dx = 25; end reading −1.75 %), +11.4 %
-/// (2D, R/dx = 12.5; end reading +3.2 %) and +8.5 % (3D, R/dx = 7.5; end reading 0.4 %) from
-/// σ (D − 1)/R of the liquid's volume radius (the lattice drop compressed by its jump:
-/// 0.2483 instead of 0.25 at R/dx = 10 in 3D). Read every 0.02 at R/dx = 10 in 3D the jump
-/// swings between 0.83 and 1.32 × 2σ/R over t = 0.3–0.6 (mean +8.2 %). So the 2D bar is met
-/// only by the end-of-run instant, and the 3D one missed (10.33 %) or met (0.39 %) by where the
-/// swing happens to be; the bias of the mean is the curvature's (the lattice sphere's mean κ
-/// is 1.08 (gas side) and 1.10 (liquid side) × 2/R at t = 0). The tangential normalization of
-/// step 5 of [`crate::physics::surface_tension`] (exact for unit normals of a circle on any
-/// support) gives mean κ 0.99–1.02 × σ/R but a jump 33 % low (2D, R/dx = 12.5, mean over
-/// t ≥ 0.5), so the force-carrying central rows of the band, not the mean κ, set the jump.
+/// The jump is the mean over every step of the second half of the run, so the run must be long
+/// enough for the jump to settle. It builds up from zero (the drop starts at the background
+/// pressure) over t ≈ 1.5–2 (2D and 3D, R = 0.25, η = 0.05, viscous time ρR²/η = 1.25) with
+/// overshoots, and on top of it the drop's and box's acoustic modes swing the one-step reading
+/// with a s.d. of 0.8–1.5 × σ/R; an end-of-run instant (what this check read before) can
+/// land anywhere in the swing and, in a run to t = 1, on the build-up (2D, R/dx = 12.5:
+/// +2.85 % at t = 1 against a settled mean of +14.7 % over t = 4–8 with the scalar curvature
+/// of before). The samples run to t = 8 (2D) and t = 2.4 (3D).
 ///
-/// Of before (2D, model of before the band-averaged curvature): read every 0.05, Δp/(σ/R)
-/// rises from 0.4 to 1.14 over t = 0.25–3 at R/dx = 10 and swings between 0 and 1.2 at
-/// R/dx = 25, so the old 3.05 % at R/dx = 12.5 was one point of a transient and the 10.87 % at
-/// R/dx = 25 a point of noise. With the band-averaged curvature the swings at R/dx = 25 stay
-/// within ±10 % after t ≈ 1; at R/dx = 12.5 a slow (period ≈ 4) ±15 % swing of the jump
-/// remains (seen in a run to t = 4 with the tangential variant of the curvature that was not
-/// kept).
+/// Plots: the pressure against the distance from the liquid centre at the end (bins of dx/2,
+/// relative to the outside mean) with the Laplace step; the jump over time (every output
+/// interval of the case) against the Laplace value; the spurious currents over time.
 pub fn static_droplet<const D: usize>(case: &Case) -> Result<Measurement, ValidationError> {
     let t0 = Instant::now();
     let mut sim = start::<D>(case)?;
     let sigma = surface_tension_of(case);
     let radius = drop_radius(case);
     let eta = case.phases.iter().map(|p| p.viscosity).fold(0.0, Real::max);
-    let mut history = Vec::new();
-    advance(&mut sim, case, case.time.end_time, |s| {
-        if s.step % 20 == 0 {
-            history.push((s.time, eta * max_fluid_speed(s) / sigma));
+    let expected = sigma * (D as Real - 1.0) / radius;
+    let (end, interval) = (case.time.end_time, case.time.output_interval);
+    let (mut currents, mut jumps) = (Vec::new(), Vec::new());
+    let (mut sum, mut count, mut next_sample) = (0.0, 0usize, 0.0);
+    advance(&mut sim, case, end, |s| {
+        let jump = laplace_jump(s, radius);
+        if s.time >= 0.5 * end {
+            sum += jump;
+            count += 1;
+        }
+        if s.time >= next_sample {
+            jumps.push((s.time, jump / expected));
+            currents.push((s.time, eta * max_fluid_speed(s) / sigma));
+            next_sample += interval;
         }
     })?;
-    let expected = sigma * (D as Real - 1.0) / radius;
-    let jump = laplace_jump(&sim, radius);
+    let jump = sum / count.max(1) as Real;
+    let (lo, hi) = jumps
+        .iter()
+        .filter(|(t, _)| *t >= 0.5 * end)
+        .fold((Real::MAX, Real::MIN), |(lo, hi), &(_, j)| {
+            (lo.min(j), hi.max(j))
+        });
     let ca = eta * max_fluid_speed(&sim) / sigma;
     let (bar, label) = if D == 2 {
         (0.05, "σ/R")
@@ -141,7 +144,8 @@ pub fn static_droplet<const D: usize>(case: &Case) -> Result<Measurement, Valida
         checks: vec![
             Check {
                 quantity: format!(
-                    "|Δp − {label}| / ({label}), Δp = {jump:.4} (mean p for r < R − 3h minus r > R + 3h)"
+                    "|Δp − {label}| / ({label}), Δp = {jump:.4} (mean p for r < R − 3h minus r > R + 3h, mean over every step of t ∈ [{:.2}, {end:.2}]; sampled every {interval} it spans {lo:.3}–{hi:.3} × {label})",
+                    0.5 * end
                 ),
                 reference: format!("Laplace {label} = {expected:.4}"),
                 bar,
@@ -158,17 +162,87 @@ pub fn static_droplet<const D: usize>(case: &Case) -> Result<Measurement, Valida
         ],
         resolution: drop_resolution(case, radius, &sim),
         wall_seconds: t0.elapsed().as_secs_f64(),
-        plot: Some(Plot {
-            title: format!("{}: spurious currents", case.name),
-            x_label: "time".into(),
-            y_label: "Ca = η u_max / σ".into(),
-            series: vec![Series {
-                label: "simulation".into(),
-                points: history,
-                markers: false,
-            }],
-        }),
+        plots: vec![
+            Plot {
+                title: format!("{}: pressure against radius at t = {:.2}", case.name, sim.time),
+                x_label: "distance from the liquid centre r / R".into(),
+                y_label: format!("(p − mean p outside) / ({label})"),
+                series: vec![
+                    Series {
+                        label: "simulation (bins of dx/2)".into(),
+                        points: radial_pressure(&sim, radius, case.dx / 2.0)
+                            .into_iter()
+                            .map(|(r, p)| (r / radius, p / expected))
+                            .collect(),
+                        markers: true,
+                    },
+                    Series {
+                        label: "Laplace".into(),
+                        points: vec![(0.0, 1.0), (1.0, 1.0), (1.0, 0.0), (2.0, 0.0)],
+                        markers: false,
+                    },
+                ],
+            },
+            Plot {
+                title: format!("{}: Laplace jump over time", case.name),
+                x_label: "time".into(),
+                y_label: format!("Δp / ({label})"),
+                series: vec![
+                    Series {
+                        label: "simulation".into(),
+                        points: jumps,
+                        markers: false,
+                    },
+                    Series {
+                        label: "Laplace".into(),
+                        points: vec![(0.0, 1.0), (end, 1.0)],
+                        markers: false,
+                    },
+                ],
+            },
+            Plot {
+                title: format!("{}: spurious currents", case.name),
+                x_label: "time".into(),
+                y_label: "Ca = η u_max / σ".into(),
+                series: vec![Series {
+                    label: "simulation".into(),
+                    points: currents,
+                    markers: false,
+                }],
+            },
+        ],
     })
+}
+
+/// Mean fluid pressure, minus the mean for r > R + 3h, in bins of width `bin` of the distance
+/// r < 2R from the liquid centre: (bin centre, mean) of the non-empty bins.
+fn radial_pressure<const D: usize>(sim: &Sim<D>, radius: Real, bin: Real) -> Vec<(Real, Real)> {
+    let c = liquid_centre(sim);
+    let h = Kernel::<D>::h(&sim.kernel);
+    let bins = (2.0 * radius / bin).ceil() as usize;
+    let (mut sum, mut count) = (vec![0.0; bins], vec![0usize; bins]);
+    let (mut pout, mut nout) = (0.0, 0usize);
+    for i in 0..sim.parts.n_real {
+        if !sim.phases.get(sim.parts.phase[i]).is_fluid() {
+            continue;
+        }
+        let r = norm(&offset(sim, &sim.parts.pos[i], &c));
+        let p = sim.parts.p[i];
+        if r > radius + 3.0 * h {
+            pout += p;
+            nout += 1;
+        }
+        let k = (r / bin) as usize;
+        if k < bins {
+            sum[k] += p;
+            count[k] += 1;
+        }
+    }
+    let pout = pout / nout.max(1) as Real;
+    (0..bins)
+        .filter(|&k| count[k] > 0)
+        .map(|k| ((k as Real + 0.5) * bin, sum[k] / count[k] as Real - pout))
+        .collect()
 }
 
 /// The resolution column of a drop case: dx, drop radius in dx, fluid particle count.
@@ -301,7 +375,7 @@ pub fn square_droplet(case: &Case) -> Result<Measurement, ValidationError> {
             sim.fluid_count()
         ),
         wall_seconds: t0.elapsed().as_secs_f64(),
-        plot: Some(Plot {
+        plots: vec![Plot {
             title: format!("{}: interface radius vs angle", case.name),
             x_label: "angle (rad)".into(),
             y_label: "r / R".into(),
@@ -322,7 +396,7 @@ pub fn square_droplet(case: &Case) -> Result<Measurement, ValidationError> {
                     markers: false,
                 },
             ],
-        }),
+        }],
     })
 }
 
@@ -451,7 +525,7 @@ pub fn channel_inlet_outlet(case: &Case) -> Result<Measurement, ValidationError>
             sim.fluid_count()
         ),
         wall_seconds: t0.elapsed().as_secs_f64(),
-        plot: Some(Plot {
+        plots: vec![Plot {
             title: format!("{}: outlet profile", case.name),
             x_label: "y (m)".into(),
             y_label: "u (m/s)".into(),
@@ -467,7 +541,7 @@ pub fn channel_inlet_outlet(case: &Case) -> Result<Measurement, ValidationError>
                     markers: true,
                 },
             ],
-        }),
+        }],
     })
 }
 
@@ -541,7 +615,14 @@ pub fn contact_angle_of(sim: &Sim<2>, wall_y: Real) -> Real {
 }
 
 /// Drop on a flat wall relaxing to the static contact angle of the case (bar ± 5°); `angle`
-/// overrides the case's `[[wetting]]` angle (degrees).
+/// overrides the case's `[[wetting]]` angle (degrees). The angle checked is the mean of the
+/// readings ([`contact_angle_of`], every output interval of the case) over the second half of
+/// the run. At R/dx = 12.5 (η = 0.2) the drop reaches the imposed angle by t ≈ 1.5 and then
+/// drifts about it by ±2–3°, with now and then a jump of 10–16° that relaxes over about a time
+/// unit (60° → 73° at t = 4, 90° → 105° at t = 6.9, 120° → 105° at t = 11.2; their cause,
+/// presumably the discrete contact line moving on, is not looked into), so one end-of-run reading (what this check read before,
+/// at t = 1.5) is a point of a transient. Means over t ∈ [6, 12] at CI size: 59.4°, 89.5°,
+/// 117.4° (over t ∈ [3, 6]: 64.7°, 90.6°, 118.7°). The sample runs to t = 12.
 pub fn contact_angle(case: &Case, angle: Real) -> Result<Measurement, ValidationError> {
     let t0 = Instant::now();
     let mut case = case.clone();
@@ -551,21 +632,31 @@ pub fn contact_angle(case: &Case, angle: Real) -> Result<Measurement, Validation
     let name = format!("{}-{angle:.0}deg", case.name);
     let mut sim = start::<2>(&case)?;
     let wall_y = 0.0;
+    let (end, interval) = (case.time.end_time, case.time.output_interval);
     let mut history = vec![(0.0, contact_angle_of(&sim, wall_y))];
-    let every = ((case.time.end_time / 10.0) / sim.next_time_step().0).ceil() as u64;
-    advance(&mut sim, &case, case.time.end_time, |s| {
-        if s.step % every.max(1) == 0 {
+    let mut next_sample = interval;
+    advance(&mut sim, &case, end, |s| {
+        if s.time >= next_sample {
             history.push((s.time, contact_angle_of(s, wall_y)));
+            next_sample += interval;
         }
     })?;
-    let measured = contact_angle_of(&sim, wall_y);
-    history.push((sim.time, measured));
+    let settled: Vec<Real> = history
+        .iter()
+        .filter(|(t, _)| *t >= 0.5 * end)
+        .map(|&(_, a)| a)
+        .collect();
+    let measured = settled.iter().sum::<Real>() / settled.len().max(1) as Real;
+    let (lo, hi) = settled.iter().fold((Real::MAX, Real::MIN), |(lo, hi), &a| {
+        (lo.min(a), hi.max(a))
+    });
     Ok(Measurement {
         case: name.clone(),
         checks: vec![Check {
             quantity: format!(
-                "|θ − θ₀| of the circle fitted to the interface at t = {:.2} (θ = {measured:.1}°), in units of 5°",
-                sim.time
+                "|θ − θ₀| of the circle fitted to the interface, θ = {measured:.1}° (mean of {} readings over t ∈ [{:.2}, {end:.2}], spanning {lo:.1}–{hi:.1}°), in units of 5°",
+                settled.len(),
+                0.5 * end
             ),
             reference: format!("static contact angle θ₀ = {angle}°"),
             bar: 1.0,
@@ -574,7 +665,7 @@ pub fn contact_angle(case: &Case, angle: Real) -> Result<Measurement, Validation
         }],
         resolution: drop_resolution(&case, drop_radius(&case), &sim),
         wall_seconds: t0.elapsed().as_secs_f64(),
-        plot: Some(Plot {
+        plots: vec![Plot {
             title: format!("{name}: contact angle over time"),
             x_label: "time".into(),
             y_label: "θ (degrees)".into(),
@@ -586,10 +677,15 @@ pub fn contact_angle(case: &Case, angle: Real) -> Result<Measurement, Validation
                 },
                 Series {
                     label: "prescribed".into(),
-                    points: vec![(0.0, angle), (case.time.end_time, angle)],
+                    points: vec![(0.0, angle), (end, angle)],
+                    markers: false,
+                },
+                Series {
+                    label: "mean over the second half".into(),
+                    points: vec![(0.5 * end, measured), (end, measured)],
                     markers: false,
                 },
             ],
-        }),
+        }],
     })
 }

@@ -422,7 +422,7 @@ pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, Valida
         ],
         resolution: drop_resolution(case, nominal.radius, &sim),
         wall_seconds: t0.elapsed().as_secs_f64(),
-        plot: Some(Plot {
+        plots: vec![Plot {
             title: format!("{}: (I_xx − I_yy) over time", case.name),
             x_label: "t / T_Lamb".into(),
             y_label: "(I_xx − I_yy) / max".into(),
@@ -443,7 +443,7 @@ pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, Valida
                     markers: false,
                 },
             ],
-        }),
+        }],
     })
 }
 
