@@ -19,15 +19,16 @@ fn tank_box(case: &Case) -> Option<([Real; 2], [Real; 2])> {
 pub fn interface_height(sim: &Sim<2>, lo: [Real; 2], hi: [Real; 2], dx: Real) -> Real {
     let rc = Kernel::<2>::cutoff(&sim.kernel);
     let step = dx / 8.0;
+    let colour = ColourField::new(sim);
     let (mut sum, mut n) = (0.0, 0usize);
     let mut x = lo[0] + 0.5 * dx;
     while x < hi[0] {
         if x - lo[0] > rc && hi[0] - x > rc {
-            let mut prev = (lo[1], colour_at(sim, &[x, lo[1]]));
+            let mut prev = (lo[1], colour.at(&[x, lo[1]]));
             let mut y = lo[1] + step;
             let mut found = hi[1];
             while y <= hi[1] {
-                let v = colour_at(sim, &[x, y]);
+                let v = colour.at(&[x, y]);
                 if prev.1 >= 0.5 && v < 0.5 {
                     found = prev.0 + (prev.1 - 0.5) / (prev.1 - v) * (y - prev.0);
                     break;

@@ -14,6 +14,9 @@ use crate::sim::Simulation;
 use std::f64::consts::PI;
 use std::time::Instant;
 
+use colour::ColourField;
+
+mod colour;
 mod hydrostatic;
 pub mod normal_mode;
 mod oscillation;
@@ -288,45 +291,22 @@ pub fn laplace_jump<const D: usize>(sim: &Sim<D>, radius: Real) -> Real {
     pin / nin.max(1) as Real - pout / nout.max(1) as Real
 }
 
-/// Shepard-normalized liquid colour at `x` (brute force over the owned particles, periodic).
-fn colour_at<const D: usize>(sim: &Sim<D>, x: &Vector<D>) -> Real {
-    let (mut num, mut den) = (0.0, 0.0);
-    let rc = Kernel::<D>::cutoff(&sim.kernel);
-    for i in 0..sim.parts.n_real {
-        if !sim.phases.get(sim.parts.phase[i]).is_fluid() {
-            continue;
-        }
-        let r = norm(&offset(sim, &sim.parts.pos[i], x));
-        if r < rc {
-            let w = Kernel::<D>::w(&sim.kernel, r) / sim.parts.sigma[i];
-            den += w;
-            if liquid(sim, i) {
-                num += w;
-            }
-        }
-    }
-    if den > 0.0 {
-        num / den
-    } else {
-        0.0
-    }
-}
-
 /// Radius of the colour = ½ level along `n_rays` rays from the liquid centre (2D), by sampling
 /// at dx/8 and interpolating linearly between the samples that bracket the first crossing.
 pub fn interface_radii(sim: &Sim<2>, n_rays: usize, r_max: Real, dx: Real) -> Vec<(Real, Real)> {
     let c = liquid_centre(sim);
     let step = dx / 8.0;
+    let colour = ColourField::new(sim);
     (0..n_rays)
         .map(|k| {
             let a = 2.0 * PI * k as Real / n_rays as Real;
             let dir = [a.cos(), a.sin()];
-            let mut prev = (0.0, colour_at(sim, &c));
+            let mut prev = (0.0, colour.at(&c));
             let mut r = step;
             let mut found = r_max;
             while r <= r_max {
                 let x = [c[0] + r * dir[0], c[1] + r * dir[1]];
-                let v = colour_at(sim, &x);
+                let v = colour.at(&x);
                 if prev.1 >= 0.5 && v < 0.5 {
                     found = prev.0 + (prev.1 - 0.5) / (prev.1 - v) * (r - prev.0);
                     break;
@@ -558,15 +538,16 @@ pub fn contact_angle_of(sim: &Sim<2>, wall_y: Real) -> Real {
     let h = Kernel::<2>::h(&sim.kernel);
     let foot = [c[0], wall_y + 0.5 * h];
     let step = h / 10.0;
+    let colour = ColourField::new(sim);
     let mut pts = Vec::new();
     for k in 1..64 {
         let a = PI * k as Real / 64.0;
         let dir = [a.cos(), a.sin()];
-        let mut prev = (0.0, colour_at(sim, &foot));
+        let mut prev = (0.0, colour.at(&foot));
         let mut r = step;
         while r < 1.0 {
             let x = [foot[0] + r * dir[0], foot[1] + r * dir[1]];
-            let v = colour_at(sim, &x);
+            let v = colour.at(&x);
             if prev.1 >= 0.5 && v < 0.5 {
                 let rr = prev.0 + (prev.1 - 0.5) / (prev.1 - v) * (r - prev.0);
                 let p = [foot[0] + rr * dir[0], foot[1] + rr * dir[1]];
