@@ -83,79 +83,26 @@
 //!    band particle's support of resolved neighbours is a strip across the interface, short in
 //!    the normal direction. The tangential gradient of a unit normal field (all a circle's
 //!    normals have) is then divided by a too-large tr M_i / D: the curvature comes out high.
-//!    This is the +11.4 % / +11.6 %
-//!    (2D, R/dx = 12.5 / 25) and +8.5 % (3D, R/dx = 7.5) bias of the static droplet's
-//!    time-averaged jump. Those averages (and the checks' end-of-run readings) come from runs
-//!    that end before the jump has settled: run on (session 10, R/dx = 12.5, to t = 8) the
-//!    2D jump passes +2.85 % at the sample's end t = 1 on its way up and settles at +14–16 %
-//!    from t ≈ 2.5 (mean 14.7 % over t = 4–8); 3D (R/dx = 7.5) −0.55 % at t = 0.6, +10.9 %
-//!    at t = 2.4. Measured in session 6 on the lattice drops at t = 0 (2D, R/dx =
-//!    12.5 / 25): κ R of the particles within dx inside the circle 1.40 / 1.50 before step 6
-//!    and 1.26 / 1.27 after it (outside: 1.19 / 1.19 after it); the force-implied jump
-//!    Σ_i F_i·r̂_i / (2π r_i) is 1.134 / 1.121 σ/R (3D: 1.068 × 2σ/R), and the discrete ∫δ
-//!    (the same sum of |F_i| / |κ_i|, per σ) is 0.955 / 0.962, not above 1: the
-//!    kernel-gradient moment −Σ_j V_j x_j ∂_x W_ij of the lattice is 0.964 (2D) and 0.970 (3D)
-//!    for Wendland C2 at h = 1.3 dx with V = 1/σ, so the colour-gradient integral is 4 % short
-//!    and the curvature alone (δ-weighted 1.19 / 1.17 × 1/R) makes the excess.
-//!    Now kept (on the branch `cure-tensor`; two CI tests fail with it, below): the tensor
-//!    form above together with the renormalized force gradient of step 1. Measured at CI size
-//!    (2D R/dx = 12.5, 3D R/dx = 7.5), scalar → tensor + renormalized, with `sph-solve run`
-//!    (mean jump over the outputs, every 0.05, of the second half of each run; the jump builds
-//!    up from zero over t ≈ 1.5–2): `static-droplet-2d` at dx = 0.02 run to t = 8 (mean over
-//!    t ∈ [4, 8]) +14.66 % → +0.09 %, and over t ∈ [0.5, 1] of the sample's run to t = 1,
-//!    still on the build-up, −8.51 % → −22.59 %; `static-droplet-3d` at dx = 1/30 run to
-//!    t = 2.4 (mean over t ∈ [1.2, 2.4]) +11.26 % → +5.84 %, and over t ∈ [0.3, 0.6] of the
-//!    sample's run to t = 0.6 −6.52 % → −10.44 %. The tests (`tests/multiphase.rs`, CI size;
-//!    the static drops read the end-of-run value): static 2D 2.85 % → 13.00 % (bar 5 %: FAILS;
-//!    t = 1 is on the build-up, above), 3D 0.55 % → 6.96 % (bar 10 %), square droplet
-//!    0.67 % → 0.75 %, oscillating drop against Lamb at ratio 1 3.75 % → 2.91 %
-//!    (T = 0.4601 → 0.4566) and at ratio 770 5.92 % → 1.63 % (T = 8.2498 → 8.8650; 1.05 %,
-//!    T = 8.8144, with round-off-level differences in L_i: the figure is that sensitive),
-//!    contact angles 62.1° / 91.6° / 118.4° → 62.6° / 95.0° / 122.8° (the 90° case FAILS its
-//!    5° bar: 1.01 × 5°); the channel and the hydrostatic tank unchanged. Cost (callgrind,
-//!    `sph-solve bench --quick --only two-phase --dim 3`, 12 evaluations): the surface-tension
-//!    pass 3.57e8 → 7.58e8 instructions, the whole run 2.65e9 → 3.08e9 (+16 %); by the line
-//!    counts roughly half of the increase is the extra walk of the whole fluid list for L_i
-//!    (≈ 10 instructions per pair for the flag tests alone) and roughly half the 2 × D² sums
-//!    of M_i and T_i per band pair.
-//!    An earlier session's figures for the same cure (its code was lost): ∫δ 0.991 / 0.998,
-//!    3D 1.015 with the renormalization. Time-averaged jumps (second half of the runs): scalar
-//!    +11.36 % / +11.61 % (2D) and +8.47 % (3D CI); tensor alone −3.09 % / −7.34 % and
-//!    +1.93 %; tensor with a_j² in step 6 −2.46 % / −5.74 %; tensor and renormalization
-//!    +0.15 % / −2.56 % and +4.43 %. But
-//!    with both, the CI oscillating drop (ratio 1) fits T = 0.4445 instead of 0.4623, 7.02 %
-//!    short of the viscous theory (bar 5 %; damping 0.769 against 0.576, theory 0.873), and the
-//!    90° contact angle ends at 94.9° (60° 62.5°, 120° 122.1°; square droplet 0.74 %), and the
-//!    ratio-770 drop fits T = 9.857, 11.66 % long (bar 10 %; 9.12 % before). At ratio 1 each
-//!    change alone shortens the period too: tensor T = 0.4570 (4.42 % off), renormalization
-//!    0.4517 (5.45 %).
-//!    Why the period moves (session 7): not a stiffer mode 2. The restoring force of mode 2 was
-//!    measured without a run on static ellipses r = R (1 + ε cos 2(θ − φ)) cut from the lattice
-//!    (phases by the shape; ε = ±0.1, 4 orientations φ × 4 centre offsets, minus the same
-//!    particles as one phase): the cos 2(θ − φ) part of the force-implied jump
-//!    Σ_i F_i·r̂_i cos 2(θ_i − φ) / (π r_i), over the exact σ (n² − 1) ε / R (n = 2), is 1.124 /
-//!    1.140 (R/dx = 12.5 / 25) for the scalar form, 1.167 / 1.183 with the renormalized
-//!    gradient alone, 0.977 / 0.988 with the tensor curvature alone and 1.014 / 1.025 with
-//!    both; per unit mean jump (1.129 / 1.125, 1.172 / 1.167, 0.972 / 0.965, 1.009 / 1.001 ×
-//!    σ/R) it is 1.00–1.02 for every variant. So the mode-2 stiffness follows the mean bias,
-//!    and the cure brings it from +12 % to +1–3 %. In the oscillating drop itself (CI size,
-//!    ratio 1, gas γ set to 7 so that a one-phase twin of the same particles cancels the
-//!    pressure forces; every 0.025 over t ≤ 1.5, F·φ summed with the mode's potential-flow
-//!    velocity φ as weight, liquid r cos 2θ r̂ − r sin 2θ θ̂, gas (R/r)³ R (cos 2θ r̂ + sin 2θ θ̂),
-//!    regressed on the shape amplitude, over the exact 3πσεR) the generalized force is 0.989
-//!    (scalar) and 0.961 (tensor + renormalized) on the scalar run's particles, 0.938 and 0.972
-//!    on the cured run's: both within 1–6 % of exact and the cure no stiffer. What differs is
-//!    the decay: fitted over the first 1.5 periods of the runs as the case is (gas γ 1.4;
-//!    t ≤ 0.7, samples every 0.0015, rms residual 2–3 %), the scalar run has T = 0.449,
-//!    β = 0.71 and the cured one T = 0.444, β = 1.30 (theory T_ref 0.478, β 0.87 for the run's
-//!    R = 0.2458; Lamb's inviscid T at that R 0.442): the early periods agree to 1.2 %, both
-//!    6–7 % short of the viscous theory and near Lamb's.
-//!    After t ≈ 0.8 the cured drop's amplitude is down to 0.01–0.02 R, the level of the drift
-//!    and the spurious currents, and the fit over t ≤ 1.5 takes its ω from that noise (0.4445);
-//!    the scalar run's mode decays more slowly than the theory (β 0.58 over t ≤ 1.5) and keeps
-//!    the fit near T_ref (0.4623). The 3.2 % of the committed model is therefore not the
-//!    period of its first oscillations (6.0 % short of T_ref over t ≤ 0.7) either: the check's
-//!    figure depends on the late, noise-level part of the signal for both models.
+//!    Measured with the scalar form (sessions 6–10): the static droplet's jump, settled
+//!    (mean over t ∈ [4, 8], 2D, R/dx = 12.5), +14.7 % (bar 5 %), 3D (R/dx = 7.5, mean over
+//!    t ∈ [1.2, 2.4]) +11.3 %; on the lattice drops at t = 0 the force-implied jump
+//!    Σ_i F_i·r̂_i / (2π r_i) is 1.134 / 1.121 σ/R (R/dx = 12.5 / 25) while the discrete ∫δ
+//!    (the sum of |F_i| / |κ_i| per σ) is 0.955 / 0.962: the curvature alone (δ-weighted
+//!    1.19 / 1.17 × 1/R) makes the excess. With the tensor form and the renormalized force
+//!    gradient of step 1 (session 11, CI size, the validation's means over the second half of
+//!    the runs, [`crate::validation::multiphase::static_droplet`]): 2D +0.27 % (sampled every
+//!    0.05 the jump spans 0.94–1.03 × σ/R over t ∈ [4, 8]), 3D +5.98 %; square droplet
+//!    0.75 %; oscillating drop against Lamb 2.91 % (ratio 1) and 1.63 % (ratio 770); contact
+//!    angles 59.4° / 89.5° / 117.4° (means over t ∈ [6, 12]). Each change alone is not
+//!    enough: with the tensor form alone the settled 2D jump swings −21.6…+4.3 % (mean
+//!    −10.8 %); the renormalization alone makes the drop stiffer still (the mode-2 restoring
+//!    force of static ellipses cut from the lattice, over the exact σ (n² − 1) ε / R, is
+//!    1.124 / 1.140 scalar, 1.167 / 1.183 renormalized, 0.977 / 0.988 tensor, 1.014 / 1.025
+//!    both, at R/dx = 12.5 / 25). Cost (callgrind, `sph-solve bench --quick --only two-phase
+//!    --dim 3`, 12 evaluations): the surface-tension pass 3.57e8 → 7.58e8 instructions, the
+//!    whole run 2.65e9 → 3.08e9 (+16 %), about half of the increase the extra walk of the
+//!    whole fluid list for L_i and half the 2 × D² sums of M_i and T_i per band pair; wall
+//!    time at 64³ (BENCHMARKS.md) +3 %.
 //! 6. **Band-averaged curvature.** κ_i is replaced by its average over the resolved particles
 //!    of its support weighted by the colour-gradient magnitude,
 //!    κ_i ← Σ_j s_ij κ_j a_j W_ij V_j / Σ_j a_j W_ij V_j (self included, a_j = |n_j| h),

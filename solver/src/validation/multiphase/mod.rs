@@ -599,10 +599,10 @@ pub fn contact_angle_of(sim: &Sim<2>, wall_y: Real) -> Real {
 /// overrides the case's `[[wetting]]` angle (degrees). The angle checked is the mean of the
 /// readings ([`contact_angle_of`], every output interval of the case) over the second half of
 /// the run. At R/dx = 12.5 (η = 0.2) the drop reaches the imposed angle by t ≈ 1.5 and then
-/// drifts about it by ±2–3°, with now and then a jump of 10–16° that relaxes over about a time
-/// unit (60° → 73° at t = 4, 90° → 105° at t = 6.9, 120° → 105° at t = 11.2; their cause,
-/// presumably the discrete contact line moving on, is not looked into), so one end-of-run reading (what this check read before,
-/// at t = 1.5) is a point of a transient. Means over t ∈ [6, 12] at CI size: 59.4°, 89.5°,
+/// drifts about it by ±2–3°, with now and then a jump of 10–16° that relaxes over about a
+/// time unit (60° → 73° at t = 4, 90° → 105° at t = 6.9, 120° → 105° at t = 11.2; their
+/// cause is not looked into), so one end-of-run reading (what this check read before, at
+/// t = 1.5) is a point of a transient. Means over t ∈ [6, 12] at CI size: 59.4°, 89.5°,
 /// 117.4° (over t ∈ [3, 6]: 64.7°, 90.6°, 118.7°). The sample runs to t = 12.
 pub fn contact_angle(case: &Case, angle: Real) -> Result<Measurement, ValidationError> {
     let t0 = Instant::now();
