@@ -104,8 +104,8 @@ fn max_fluid_speed<const D: usize>(sim: &Sim<D>) -> Real {
 /// +2.85 % at t = 1 against a settled mean of +14.7 % over t = 4–8 with the scalar curvature
 /// of before). The samples run to t = 8 (2D) and t = 2.4 (3D).
 ///
-/// Plots: the pressure against the distance from the liquid centre at the end (bins of dx/2,
-/// relative to the outside mean) with the Laplace step; the jump over time (every output
+/// Plots: the pressure against the distance from the liquid centre (bins of dx/2, relative to
+/// the outside mean, averaged over the samples of the second half) with the Laplace step; the jump over time (every output
 /// interval of the case) against the Laplace value; the spurious currents over time.
 pub fn static_droplet<const D: usize>(case: &Case) -> Result<Measurement, ValidationError> {
     let t0 = Instant::now();
@@ -117,9 +117,13 @@ pub fn static_droplet<const D: usize>(case: &Case) -> Result<Measurement, Valida
     let (end, interval) = (case.time.end_time, case.time.output_interval);
     let (mut currents, mut jumps) = (Vec::new(), Vec::new());
     let (mut sum, mut count, mut next_sample) = (0.0, 0usize, 0.0);
+    let bin = case.dx / 2.0;
+    let bins = (2.0 * radius / bin).ceil() as usize;
+    let mut profile = vec![(0.0, 0usize); bins];
     advance(&mut sim, case, end, |s| {
         let jump = laplace_jump(s, radius);
-        if s.time >= 0.5 * end {
+        let settled = s.time >= 0.5 * end;
+        if settled {
             sum += jump;
             count += 1;
         }
@@ -127,6 +131,17 @@ pub fn static_droplet<const D: usize>(case: &Case) -> Result<Measurement, Valida
             jumps.push((s.time, jump / expected));
             currents.push((s.time, eta * max_fluid_speed(s) / sigma));
             next_sample += interval;
+            if settled {
+                for (acc, p) in profile
+                    .iter_mut()
+                    .zip(radial_pressure(s, radius, bin, bins))
+                {
+                    if let Some(p) = p {
+                        acc.0 += p;
+                        acc.1 += 1;
+                    }
+                }
+            }
         }
     })?;
     let jump = sum / count.max(1) as Real;
@@ -167,15 +182,20 @@ pub fn static_droplet<const D: usize>(case: &Case) -> Result<Measurement, Valida
         wall_seconds: t0.elapsed().as_secs_f64(),
         plots: vec![
             Plot {
-                title: format!("{}: pressure against radius at t = {:.2}", case.name, sim.time),
+                title: format!("{}: pressure against radius, t ∈ [{:.1}, {end:.1}]", case.name, 0.5 * end),
                 x_label: "distance from the liquid centre r / R".into(),
                 y_label: format!("(p − mean p outside) / ({label})"),
                 series: vec![
                     Series {
-                        label: "simulation (bins of dx/2)".into(),
-                        points: radial_pressure(&sim, radius, case.dx / 2.0)
-                            .into_iter()
-                            .map(|(r, p)| (r / radius, p / expected))
+                        label: "simulation (bins of dx/2, mean over the samples)".into(),
+                        points: profile
+                            .iter()
+                            .enumerate()
+                            .filter(|(_, a)| a.1 > 0)
+                            .map(|(k, a)| {
+                                let r = (k as Real + 0.5) * bin;
+                                (r / radius, a.0 / a.1 as Real / expected)
+                            })
                             .collect(),
                         markers: true,
                     },
@@ -217,12 +237,16 @@ pub fn static_droplet<const D: usize>(case: &Case) -> Result<Measurement, Valida
     })
 }
 
-/// Mean fluid pressure, minus the mean for r > R + 3h, in bins of width `bin` of the distance
-/// r < 2R from the liquid centre: (bin centre, mean) of the non-empty bins.
-fn radial_pressure<const D: usize>(sim: &Sim<D>, radius: Real, bin: Real) -> Vec<(Real, Real)> {
+/// Mean fluid pressure, minus the mean for r > R + 3h, in `bins` bins of width `bin` of the
+/// distance from the liquid centre (`None` for an empty bin).
+fn radial_pressure<const D: usize>(
+    sim: &Sim<D>,
+    radius: Real,
+    bin: Real,
+    bins: usize,
+) -> Vec<Option<Real>> {
     let c = liquid_centre(sim);
     let h = Kernel::<D>::h(&sim.kernel);
-    let bins = (2.0 * radius / bin).ceil() as usize;
     let (mut sum, mut count) = (vec![0.0; bins], vec![0usize; bins]);
     let (mut pout, mut nout) = (0.0, 0usize);
     for i in 0..sim.parts.n_real {
@@ -243,8 +267,7 @@ fn radial_pressure<const D: usize>(sim: &Sim<D>, radius: Real, bin: Real) -> Vec
     }
     let pout = pout / nout.max(1) as Real;
     (0..bins)
-        .filter(|&k| count[k] > 0)
-        .map(|k| ((k as Real + 0.5) * bin, sum[k] / count[k] as Real - pout))
+        .map(|k| (count[k] > 0).then(|| sum[k] / count[k] as Real - pout))
         .collect()
 }
 
