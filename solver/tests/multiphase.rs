@@ -24,6 +24,7 @@ fn assert_first_passed(m: &Measurement) {
     assert!(m.checks[0].passed(), "{}", m.summary());
 }
 
+/// CI size R/dx = 12.5, run to t = 8 (~30 s): the mean jump over t ∈ [4, 8] is +0.27 %.
 #[test]
 fn static_droplet_2d_laplace_jump() {
     let case = sample("static-droplet-2d", Some(0.02)).unwrap();
@@ -36,9 +37,9 @@ fn square_droplet_relaxes_to_a_circle() {
     assert_passed(&square_droplet(&case).unwrap());
 }
 
-/// CI size R/dx = 12.5: the fitted damped period is 3.7 % off Lamb's period at the drop's
-/// radius as run (damped at the fitted rate; −1.8 % at the full R/dx = 25), and 3.7 % short of
-/// the linear viscous theory of the drop in its box, whose vorticity layer these resolutions
+/// CI size R/dx = 12.5: the fitted damped period is 2.9 % off Lamb's period at the drop's
+/// radius as run (damped at the fitted rate; 1.6 % at ratio 770), and 4.5 % short of the
+/// linear viscous theory of the drop in its box, whose vorticity layer these resolutions
 /// do not resolve (`validation::multiphase::oscillation`). Both oscillation tests also check
 /// that the interface stays closed (no void between the phases).
 #[test]
@@ -63,7 +64,8 @@ fn channel_inlet_outlet_profile_and_mass_balance() {
     assert_passed(&channel_inlet_outlet(&case).unwrap());
 }
 
-/// CI size R/dx = 7.5 (27 000 particles); the 10 % bar for the 3D Laplace jump 2σ/R.
+/// CI size R/dx = 7.5 (27 000 particles, run to t = 2.4, ~3 min); the 10 % bar for the
+/// 3D Laplace jump 2σ/R: the mean over t ∈ [1.2, 2.4] is +5.98 %.
 #[test]
 fn static_droplet_3d_laplace_jump() {
     let case = sample("static-droplet-3d", Some(1.0 / 30.0)).unwrap();
@@ -102,22 +104,25 @@ fn prefilmer_full_case_is_the_paper_resolution() {
     assert_eq!(case.dx, 5e-6);
 }
 
-/// CI size R/dx = 12.5 (1350 fluid particles, ~8 s). The fitted angle falls from 88° and
-/// settles at 63.7° (t = 1.35–1.5).
+/// CI size R/dx = 12.5 (1350 fluid particles, ~18 s to t = 12). The fitted angle falls from
+/// 88° to 60.8° by t = 1.8, jumps to 73° at t ≈ 4 and is back by t = 5; the check's mean over
+/// t ∈ [6, 12] is 59.4° (56.5–61.0°).
 #[test]
 fn contact_angle_60_degrees() {
     let case = sample("contact-angle-2d", Some(0.02)).unwrap();
     assert_passed(&contact_angle(&case, 60.0).unwrap());
 }
 
-/// The half disc starts at 90°; the fitted angle stays within 90–93° over the run.
+/// The half disc starts at 90° (88.1° fitted on the lattice); mean over t ∈ [6, 12] 89.5°, with
+/// one excursion to 104.8° at t = 6.9.
 #[test]
 fn contact_angle_90_degrees() {
     let case = sample("contact-angle-2d", Some(0.02)).unwrap();
     assert_passed(&contact_angle(&case, 90.0).unwrap());
 }
 
-/// The fitted angle rises from 88° to 115° at t = 0.75 and ends at 117.3° (t = 1.5).
+/// The fitted angle rises from 88° to 125° at t ≈ 2.5 and settles about 117–121°, with one
+/// excursion to 104.5° at t = 11.2; mean over t ∈ [6, 12] 117.4°.
 #[test]
 fn contact_angle_120_degrees() {
     let case = sample("contact-angle-2d", Some(0.02)).unwrap();

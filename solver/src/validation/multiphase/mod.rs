@@ -96,17 +96,20 @@ fn max_fluid_speed<const D: usize>(sim: &Sim<D>) -> Real {
 /// Ca = η u_max / σ (goal 1e-3).
 ///
 /// The jump is the mean over every step of the second half of the run, so the run must be long
-/// enough for the jump to settle. It builds up from zero (the drop starts at the background
-/// pressure) over t ≈ 1.5–2 (2D and 3D, R = 0.25, η = 0.05, viscous time ρR²/η = 1.25) with
-/// overshoots, and on top of it the drop's and box's acoustic modes swing the one-step reading
-/// with a s.d. of 0.8–1.5 × σ/R; an end-of-run instant (what this check read before) can
-/// land anywhere in the swing and, in a run to t = 1, on the build-up (2D, R/dx = 12.5:
-/// +2.85 % at t = 1 against a settled mean of +14.7 % over t = 4–8 with the scalar curvature
-/// of before). The samples run to t = 8 (2D) and t = 2.4 (3D).
+/// enough for the jump to settle. The drop starts at the background pressure; in 2D (R = 0.25,
+/// η = 0.05, viscous time ρR²/η = 1.25, R/dx = 12.5) the jump builds up over t ≈ 1.5,
+/// overshoots to 1.11 × σ/R at t ≈ 2.5 and settles within ±5 % from t ≈ 4; in 3D
+/// (R/dx = 7.5) it reaches 2σ/R by t ≈ 0.05, swings by ±20 % until t ≈ 1 and creeps up to
+/// 1.08 × 2σ/R by t = 2.4. On top of it the drop's and box's acoustic modes swing the one-step
+/// reading with a s.d. of ≈ 0.2 × the jump (session 5); an end-of-run instant (what this check
+/// read before) can land anywhere in the swing and, in a run to t = 1, on the build-up (2D,
+/// R/dx = 12.5: +2.85 % at t = 1 against a settled mean of +14.7 % over t = 4–8 with the
+/// scalar curvature of before). The samples run to t = 8 (2D) and t = 2.4 (3D).
 ///
 /// Plots: the pressure against the distance from the liquid centre (bins of dx/2, relative to
-/// the outside mean, averaged over the samples of the second half) with the Laplace step; the jump over time (every output
-/// interval of the case) against the Laplace value; the spurious currents over time.
+/// the outside mean, averaged over the samples of the second half) with the Laplace step; the
+/// jump over time (every output interval of the case) against the Laplace value; the spurious
+/// currents over time.
 pub fn static_droplet<const D: usize>(case: &Case) -> Result<Measurement, ValidationError> {
     let t0 = Instant::now();
     let mut sim = start::<D>(case)?;
