@@ -62,6 +62,25 @@
 //! [`crate::physics::surface_tension`], step 5) has the same early period (0.444) but, its
 //! amplitude at the noise level after t ≈ 0.8, fits 0.4445 (7.0 %) over t ≤ 1.5.
 //!
+//! **The tensor curvature (session 11) at full resolution: the whole-run fit reads the tail.**
+//! With the tensor curvature and the renormalized force gradient of
+//! [`crate::physics::surface_tension`] (steps 1 and 5) the CI-size checks read 2.91 % (ratio 1)
+//! and 1.63 % (ratio 770), the full-resolution ratio 770 8.40 % (T = 8.128, β 0.040), but the
+//! full-resolution ratio 1 fits T = 0.5086 over t ≤ 1.5, 12.94 % off Lamb's damped period, with
+//! an rms residual of 36.6 %: the fit is not of a damped cosine. The same run fitted over
+//! shorter windows (each a separate run to that time; β of the fit in brackets):
+//!
+//! | window t ≤      | 0.5             | 0.7            | 0.9            | 1.1            | 1.5             |
+//! |-----------------|-----------------|----------------|----------------|----------------|-----------------|
+//! | R/dx = 25       | 5.70 % (0.04)   | 1.39 % (0.00)  | 1.52 % (0.00)  | 4.50 % (0.16)  | 12.94 % (0.30)  |
+//! | rms residual    | 3.3 %           | 7.1 %          | 13.3 %         | 22.2 %         | 36.6 %          |
+//!
+//! So over the first two periods the drop oscillates within 1.5 % of Lamb's period, and the
+//! figure of the check degrades as the window takes in the part of the signal where the mode
+//! no longer dominates. The check still fits the whole run (changing the window after seeing
+//! this result would be choosing the answer); a window set by the signal itself (the mode's
+//! amplitude against the spurious currents' level) is the open item.
+//!
 //! **The ratio-1 check at full resolution (session 8): a figure of the late noise.** After the
 //! equal split of the surface force (which at ratio 1 moves each side's share by the old weight's
 //! density error, ≈ 0.5 %), the full-resolution fit over t ≤ 1.5 reads T = 0.4489, 7.57 % short of
