@@ -75,11 +75,14 @@
 //! | R/dx = 25       | 5.70 % (0.04)   | 1.39 % (0.00)  | 1.52 % (0.00)  | 4.50 % (0.16)  | 12.94 % (0.30)  |
 //! | rms residual    | 3.3 %           | 7.1 %          | 13.3 %         | 22.2 %         | 36.6 %          |
 //!
-//! So over the first two periods the drop oscillates within 1.5 % of Lamb's period, and the
-//! figure of the check degrades as the window takes in the part of the signal where the mode
-//! no longer dominates. The check still fits the whole run (changing the window after seeing
-//! this result would be choosing the answer); a window set by the signal itself (the mode's
-//! amplitude against the spurious currents' level) is the open item.
+//! The report's plot shows why: over the first two periods the drop follows Lamb's period
+//! without decaying (β ≈ 0 against the viscous theory's 0.86; the second maximum of the
+//! normalized signal is 1.00 against 0.90 for the first), and its third period is about 20 %
+//! longer; one damped cosine cannot fit both. The scalar model's fit at this resolution had
+//! β = 2.44. Not understood yet: the mode's energy balance under the new model (the session-8
+//! force projection below, which found the surface force feeding the ratio-770 mode then) is
+//! the next measurement. The check still fits the whole run: a shorter window chosen after
+//! seeing this result would be choosing the answer.
 //!
 //! **The ratio-1 check at full resolution (session 8): a figure of the late noise.** After the
 //! equal split of the surface force (which at ratio 1 moves each side's share by the old weight's
