@@ -48,6 +48,44 @@ fn oscillating_droplet_period_density_ratio_1() {
     assert_passed(&oscillating_droplet(&case, 0.05).unwrap());
 }
 
+/// The force split the oscillation budget reads adds up to the force the step used: with both
+/// phases inviscid the remainder (`other`, the viscous part) vanishes to round-off, so the
+/// recomputed pressure and surface-tension terms are the step's own, and the recomputation
+/// leaves the next step bitwise as without it.
+#[test]
+fn force_terms_reproduce_the_step() {
+    let mut case = sample("oscillating-droplet-2d", Some(0.04)).unwrap();
+    for p in &mut case.phases {
+        p.viscosity = 0.0;
+    }
+    let start = || {
+        let mut sim = simulation_from_case::<2, Wendland>(&case, None).unwrap();
+        sim.initialize().unwrap();
+        sim
+    };
+    let (mut a, mut b) = (start(), start());
+    for _ in 0..20 {
+        a.step().unwrap();
+        b.step().unwrap();
+    }
+    let terms = a.force_terms();
+    let largest = |f: &[[f64; 2]]| f.iter().map(|v| v[0].hypot(v[1])).fold(0.0, f64::max);
+    let (p, s, o) = (
+        largest(&terms.pressure),
+        largest(&terms.surface),
+        largest(&terms.other),
+    );
+    println!("pressure {p:e}, surface {s:e}, other {o:e}");
+    assert!(
+        s > 0.0 && o <= 1e-9 * (p + s),
+        "pressure {p:e}, surface {s:e}, other {o:e}"
+    );
+    a.step().unwrap();
+    b.step().unwrap();
+    assert_eq!(a.parts.pos, b.parts.pos);
+    assert_eq!(a.parts.vel, b.parts.vel);
+}
+
 #[test]
 fn oscillating_droplet_period_density_ratio_770() {
     let case = sample("oscillating-droplet-ratio770-2d", Some(0.02)).unwrap();

@@ -15,11 +15,13 @@
 //! step stores, so a restart continues bitwise identically.
 
 mod diagnose;
+mod terms;
 #[cfg(test)]
 mod tests;
 mod timers;
 
 pub use diagnose::BlowUp;
+pub use terms::ForceTerms;
 pub use timers::{Phase as TimerPhase, Timers};
 
 use crate::boundaries::PermeableBoundaries;

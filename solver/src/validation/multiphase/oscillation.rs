@@ -135,7 +135,7 @@
 //! background pressure of 10 with it 1.22 dx.
 
 use super::normal_mode::{square_lattice_image, DropMode, Fluid};
-use super::{advance, ValidationError};
+use super::{blow_up, ValidationError};
 use super::{
     drop_radius, drop_resolution, liquid, liquid_centre, offset, start, surface_tension_of,
 };
@@ -187,6 +187,83 @@ fn median(v: &mut [Real]) -> Real {
     }
     v.sort_by(Real::total_cmp);
     v[v.len() / 2]
+}
+
+/// The drop's mode-2 coordinate q = ½ Σ m (x² − y²) of the liquid about its centre of mass, its
+/// rate q̇ = Σ m (x u − y v), and the generalized forces Q = Σ F·(x, −y) of each force term
+/// ([`crate::sim::ForceTerms`]) with the kinetic part Σ m (u² − v²) (velocities relative to the
+/// liquid's mean), so that q̈ = Q_pressure + Q_surface + Q_other + kinetic exactly.
+#[derive(Clone, Copy, Debug)]
+struct ModeSample {
+    t: Real,
+    q: Real,
+    rate: Real,
+    pressure: Real,
+    surface: Real,
+    other: Real,
+    kinetic: Real,
+}
+
+fn mode_sample(sim: &mut super::Sim<2>) -> ModeSample {
+    let terms = sim.force_terms();
+    let s = &*sim;
+    let c = liquid_centre(s);
+    let (mut m_sum, mut mean_v) = (0.0, [0.0; 2]);
+    for i in 0..s.parts.n_real {
+        if liquid(s, i) {
+            m_sum += s.parts.mass[i];
+            for d in 0..2 {
+                mean_v[d] += s.parts.mass[i] * s.parts.vel[i][d];
+            }
+        }
+    }
+    let mean_v = [mean_v[0] / m_sum, mean_v[1] / m_sum];
+    let mut out = ModeSample {
+        t: s.time,
+        q: 0.0,
+        rate: 0.0,
+        pressure: 0.0,
+        surface: 0.0,
+        other: 0.0,
+        kinetic: 0.0,
+    };
+    let project = |f: &[Real; 2], phi: &[Real; 2]| f[0] * phi[0] + f[1] * phi[1];
+    for i in 0..s.parts.n_real {
+        if !liquid(s, i) {
+            continue;
+        }
+        let o = offset(s, &s.parts.pos[i], &c);
+        let phi = [o[0], -o[1]];
+        let m = s.parts.mass[i];
+        let v = [s.parts.vel[i][0] - mean_v[0], s.parts.vel[i][1] - mean_v[1]];
+        out.q += 0.5 * m * (o[0] * o[0] - o[1] * o[1]);
+        out.rate += m * project(&v, &phi);
+        out.kinetic += m * (v[0] * v[0] - v[1] * v[1]);
+        out.pressure += project(&terms.pressure[i], &phi);
+        out.surface += project(&terms.surface[i], &phi);
+        out.other += project(&terms.other[i], &phi);
+    }
+    out
+}
+
+/// The mode-2 damping rate each term contributes over the samples `window` (a budget of the
+/// energy ½ q̇² + ½ ω² q²: a term Q = −ω² q − 2β q̇ does the work −2β ∫ q̇² dt over whole
+/// periods), β = −∫ Q q̇ dt / (2 ∫ q̇² dt), for pressure, surface tension, the rest
+/// (viscosity) and the kinetic part, in that order.
+fn damping_budget(window: &[ModeSample]) -> [Real; 4] {
+    let mut work = [0.0; 4];
+    let mut norm = 0.0;
+    for pair in window.windows(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        let dt = b.t - a.t;
+        let term = |s: &ModeSample| [s.pressure, s.surface, s.other, s.kinetic].map(|q| q * s.rate);
+        let (ta, tb) = (term(a), term(b));
+        for k in 0..4 {
+            work[k] += 0.5 * dt * (ta[k] + tb[k]);
+        }
+        norm += 0.5 * dt * (a.rate * a.rate + b.rate * b.rate);
+    }
+    work.map(|w| -w / (2.0 * norm.max(Real::MIN_POSITIVE)))
 }
 
 /// A damped oscillation fitted to a signal.
@@ -346,30 +423,29 @@ pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, Valida
     let nominal = mode_of(case)?;
     let mut sim = start::<2>(case)?;
     let mut signal = Vec::new();
+    let mut budget = Vec::new();
     // Σ V and Σ m of the liquid at every sample: the drop's actual radius and density.
     let (mut volume, mut mass) = (0.0, 0.0);
     let mut last = Real::NEG_INFINITY;
     // At most ~1000 samples: the fit's cost is linear in them, and the oscillation needs ≳ 50
     // per period.
     let every = case.time.end_time / 1000.0;
-    advance(&mut sim, case, case.time.end_time, |s| {
-        if s.time - last < every {
-            return;
+    while sim.time < case.time.end_time {
+        sim.step().map_err(blow_up(case))?;
+        if sim.time - last < every {
+            continue;
         }
-        last = s.time;
-        let c = liquid_centre(s);
-        let (mut ixx, mut iyy) = (0.0, 0.0);
-        for i in 0..s.parts.n_real {
-            if liquid(s, i) {
-                let o = offset(s, &s.parts.pos[i], &c);
-                ixx += s.parts.mass[i] * o[0] * o[0];
-                iyy += s.parts.mass[i] * o[1] * o[1];
-                volume += 1.0 / s.parts.sigma[i];
-                mass += s.parts.mass[i];
+        last = sim.time;
+        let sample = mode_sample(&mut sim);
+        for i in 0..sim.parts.n_real {
+            if liquid(&sim, i) {
+                volume += 1.0 / sim.parts.sigma[i];
+                mass += sim.parts.mass[i];
             }
         }
-        signal.push((s.time, ixx - iyy));
-    })?;
+        signal.push((sim.time, 2.0 * sample.q));
+        budget.push(sample);
+    }
     let samples = signal.len().max(1) as Real;
     let mode = DropMode {
         radius: (volume / samples / PI).sqrt(),
@@ -391,6 +467,30 @@ pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, Valida
     // Lamb's oscillator, damped at the rate the drop shows: ω_d² = ω_L² − β².
     let lamb = 2.0 * PI / (omega * omega - fit.damping * fit.damping).max(0.0).sqrt();
     let period = 2.0 * PI / theory.im;
+    // The budget between the instants the drop passes through round (q changes sign), where
+    // the surface energy is at its minimum so that the conservative work cancels, from the
+    // first such instant on: before it lies the start, where the liquid hands about half its
+    // momentum to the gas at rest through the pressure.
+    let round: Vec<usize> = (1..budget.len())
+        .filter(|&k| budget[k - 1].q * budget[k].q < 0.0)
+        .collect();
+    let whole = match (round.first(), round.last()) {
+        (Some(&a), Some(&b)) if b > a => damping_budget(&budget[a..=b]),
+        _ => [Real::NAN; 4],
+    };
+    // The budget per half period, plotted at each one's middle.
+    let per_period: Vec<(Real, [Real; 4])> = round
+        .windows(2)
+        .map(|w| {
+            let t = 0.5 * (budget[w[0]].t + budget[w[1]].t);
+            (t / lamb, damping_budget(&budget[w[0]..=w[1]]))
+        })
+        .collect();
+    let budget_series = |k: usize, label: &str| Series {
+        label: label.into(),
+        points: per_period.iter().map(|&(x, b)| (x, b[k])).collect(),
+        markers: true,
+    };
     let scale = signal.iter().map(|p| p.1.abs()).fold(0.0, Real::max);
     let (gap, spacing) = interface_gap(&sim, case.dx);
     let curve = |f: &dyn Fn(Real) -> Real| -> Vec<(Real, Real)> {
@@ -409,12 +509,18 @@ pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, Valida
                     "|T − T_Lamb| / T_Lamb, T = 2π/ω_d = {measured:.4} from the damped-cosine fit \
                      of I_xx − I_yy over t ≤ {} (β = {:.3}, theory {:.3}; rms residual \
                      {:.1} %; {:+.2} % from the linear viscous mode 2 of the drop in its box, \
-                     T = {period:.4})",
+                     T = {period:.4}; the mode's energy budget from its first pass through round to its last: damping rate \
+                     {:+.3} from pressure, {:+.3} from surface tension, {:+.3} from viscosity, \
+                     {:+.3} kinetic)",
                     case.time.end_time,
                     fit.damping,
                     -theory.re,
                     100.0 * fit.residual,
                     100.0 * (measured / period - 1.0),
+                    whole[0],
+                    whole[1],
+                    whole[2],
+                    whole[3],
                 ),
                 reference: format!(
                     "Lamb's ω_L² = 6σ/((ρ_l + ρ_g) R³) at the drop's R = {:.4} and \
@@ -444,34 +550,97 @@ pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, Valida
         ],
         resolution: drop_resolution(case, nominal.radius, &sim),
         wall_seconds: t0.elapsed().as_secs_f64(),
-        plots: vec![Plot {
-            title: format!("{}: (I_xx − I_yy) over time", case.name),
-            x_label: "t / T_Lamb".into(),
-            y_label: "(I_xx − I_yy) / max".into(),
-            series: vec![
-                Series {
-                    label: "simulation".into(),
-                    points: signal.iter().map(|&(t, q)| (t / lamb, q / scale)).collect(),
-                    markers: false,
-                },
-                Series {
-                    label: "e^{−βt} sin(ω_d t), Lamb's ω damped at the fitted β".into(),
-                    points: curve(&|t| (-fit.damping * t).exp() * (2.0 * PI * t / lamb).sin()),
-                    markers: false,
-                },
-                Series {
-                    label: "e^{−βt} sin(ω_d t), linear viscous theory in the box".into(),
-                    points: curve(&|t| (theory.re * t).exp() * (theory.im * t).sin()),
-                    markers: false,
-                },
-            ],
-        }],
+        plots: vec![
+            Plot {
+                title: format!("{}: (I_xx − I_yy) over time", case.name),
+                x_label: "t / T_Lamb".into(),
+                y_label: "(I_xx − I_yy) / max".into(),
+                series: vec![
+                    Series {
+                        label: "simulation".into(),
+                        points: signal.iter().map(|&(t, q)| (t / lamb, q / scale)).collect(),
+                        markers: false,
+                    },
+                    Series {
+                        label: "e^{−βt} sin(ω_d t), Lamb's ω damped at the fitted β".into(),
+                        points: curve(&|t| (-fit.damping * t).exp() * (2.0 * PI * t / lamb).sin()),
+                        markers: false,
+                    },
+                    Series {
+                        label: "e^{−βt} sin(ω_d t), linear viscous theory in the box".into(),
+                        points: curve(&|t| (theory.re * t).exp() * (theory.im * t).sin()),
+                        markers: false,
+                    },
+                ],
+            },
+            Plot {
+                title: format!(
+                    "{}: mode-2 damping rate per term, per half period",
+                    case.name
+                ),
+                x_label: "t / T_Lamb".into(),
+                y_label: "β = −∫ Q q̇ dt / (2 ∫ q̇² dt)".into(),
+                series: vec![
+                    budget_series(0, "pressure"),
+                    budget_series(1, "surface tension"),
+                    budget_series(2, "viscosity"),
+                    budget_series(3, "kinetic Σ m (u² − v²)"),
+                    Series {
+                        label: "sum".into(),
+                        points: per_period
+                            .iter()
+                            .map(|&(x, b)| (x, b.iter().sum()))
+                            .collect(),
+                        markers: true,
+                    },
+                    Series {
+                        label: "linear viscous theory".into(),
+                        points: per_period.iter().map(|&(x, _)| (x, -theory.re)).collect(),
+                        markers: false,
+                    },
+                ],
+            },
+        ],
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The budget of an exact damped oscillator q̈ = −ω₀² q − 2β q̇, the restoring part put in
+    /// the pressure slot and the damping in the surface slot, between two passes through q = 0:
+    /// the damping rate comes back in its slot, the conservative part cancels.
+    #[test]
+    fn budget_recovers_the_damping_of_each_term() {
+        let (w0, beta): (Real, Real) = (13.86, 0.7);
+        let wd = (w0 * w0 - beta * beta).sqrt();
+        let samples: Vec<ModeSample> = (0..1500)
+            .map(|k| {
+                let t = 1e-3 * k as Real;
+                let e = (-beta * t).exp();
+                let q = e * (wd * t).sin();
+                let rate = e * (wd * (wd * t).cos() - beta * (wd * t).sin());
+                ModeSample {
+                    t,
+                    q,
+                    rate,
+                    pressure: -w0 * w0 * q,
+                    surface: -2.0 * beta * rate,
+                    other: 0.0,
+                    kinetic: 0.0,
+                }
+            })
+            .collect();
+        let round: Vec<usize> = (1..samples.len())
+            .filter(|&k| samples[k - 1].q * samples[k].q < 0.0)
+            .collect();
+        assert!(round.len() >= 4, "{round:?}");
+        let b = damping_budget(&samples[round[0]..=round[3]]);
+        assert!(b[0].abs() < 0.01, "{b:?}");
+        assert!((b[1] - beta).abs() < 1e-3 * beta, "{b:?}");
+        assert_eq!((b[2], b[3]), (0.0, 0.0), "{b:?}");
+    }
 
     /// A known damped cosine with a drift and a higher-frequency wiggle is recovered.
     #[test]
