@@ -37,11 +37,11 @@ fn square_droplet_relaxes_to_a_circle() {
     assert_passed(&square_droplet(&case).unwrap());
 }
 
-/// CI size R/dx = 12.5: the fitted damped period is 2.9 % off Lamb's period at the drop's
-/// radius as run (damped at the fitted rate; 1.6 % at ratio 770), and 4.5 % short of the
-/// linear viscous theory of the drop in its box, whose vorticity layer these resolutions
-/// do not resolve (`validation::multiphase::oscillation`). Both oscillation tests also check
-/// that the interface stays closed (no void between the phases).
+/// CI size R/dx = 12.5: the fitted damped period is 1.16 % off the linear viscous mode 2 of
+/// the drop in its box at the drop's radius as run (0.41 % at ratio 770), 9.0 % longer than
+/// Lamb's inviscid period (1.6 % at ratio 770; `validation::multiphase::oscillation`). Both
+/// oscillation tests also check that the interface stays closed (no void between the
+/// phases).
 #[test]
 fn oscillating_droplet_period_density_ratio_1() {
     let case = sample("oscillating-droplet-2d", Some(0.02)).unwrap();

@@ -92,12 +92,14 @@
 //!    gradient of step 1 (session 11, CI size, the validation's means over the second half of
 //!    the runs, [`crate::validation::multiphase::static_droplet`]): 2D +0.27 % (sampled every
 //!    0.05 the jump spans 0.94–1.03 × σ/R over t ∈ [4, 8]), 3D +5.98 %; square droplet
-//!    0.75 %; oscillating drop against Lamb 2.91 % (ratio 1) and 1.63 % (ratio 770); contact
+//!    0.75 %; oscillating drop against Lamb 2.91 % (ratio 1) and 1.63 % (ratio 770; against the
+//!    viscous normal mode, the reference since session 12: 1.16 % at h = 1.6 dx and 0.41 %); contact
 //!    angles 59.4° / 89.5° / 117.4° (means over t ∈ [6, 12]); at full resolution
 //!    (`sph-solve validate`, 2026-12-20 13:51 UTC) static 2D +0.52 % (R/dx = 25), 3D
 //!    +3.67 % (R/dx = 10; 10.24 % at the end of the old short run), square 0.58 %, contact
-//!    angles 61.0° / 89.7° / 118.5°, ratio 770 8.40 %, but the ratio-1 oscillation 12.94 %
-//!    (bar 5 %: the drop does not decay over its first two periods, see
+//!    angles 61.0° / 89.7° / 118.5°, ratio 770 8.40 % (9.35 % of the viscous mode), the
+//!    ratio-1 oscillation 12.94 % of Lamb's (a fit of a signal the spurious currents
+//!    dominate at h = 1.3 dx; at h = 1.6 dx 0.17 % of the viscous mode, see
 //!    [`crate::validation::multiphase`]'s oscillation module). Each change alone is not
 //!    enough: with the tensor form alone the settled 2D jump swings −21.6…+4.3 % (mean
 //!    −10.8 %); the renormalization alone makes the drop stiffer still (the mode-2 restoring

@@ -1,6 +1,6 @@
 //! Validation cases of the multiphase physics (issue 4 §6): static droplet (Laplace jump,
-//! spurious currents), square droplet relaxing to a circle, oscillating droplet (Lamb's mode-2
-//! period), drop on a wall relaxing to its static contact angle, the permeable channel
+//! spurious currents), square droplet relaxing to a circle, oscillating droplet (the mode-2
+//! period: Lamb's, with its viscous correction), drop on a wall relaxing to its static contact angle, the permeable channel
 //! (mass balance, outlet profile), and the two-phase hydrostatic tank at density ratio 770
 //! (interface drift, wall penetration).
 
@@ -124,13 +124,17 @@ pub fn static_droplet<const D: usize>(case: &Case) -> Result<Measurement, Valida
     let bins = (2.0 * radius / bin).ceil() as usize;
     let mut profile = vec![(0.0, 0usize); bins];
     advance(&mut sim, case, end, |s| {
-        let jump = laplace_jump(s, radius);
         let settled = s.time >= 0.5 * end;
+        let sampled = s.time >= next_sample;
+        if !settled && !sampled {
+            return;
+        }
+        let jump = laplace_jump(s, radius);
         if settled {
             sum += jump;
             count += 1;
         }
-        if s.time >= next_sample {
+        if sampled {
             jumps.push((s.time, jump / expected));
             currents.push((s.time, eta * max_fluid_speed(s) / sigma));
             next_sample += interval;
@@ -240,6 +244,22 @@ pub fn static_droplet<const D: usize>(case: &Case) -> Result<Measurement, Valida
     })
 }
 
+/// (distance from the liquid centre, pressure) of every fluid particle.
+fn radial_samples<const D: usize>(sim: &Sim<D>) -> impl Iterator<Item = (Real, Real)> + '_ {
+    let c = liquid_centre(sim);
+    (0..sim.parts.n_real)
+        .filter(|&i| sim.phases.get(sim.parts.phase[i]).is_fluid())
+        .map(move |i| (norm(&offset(sim, &sim.parts.pos[i], &c)), sim.parts.p[i]))
+}
+
+/// Mean of the pressures of the samples for which `take(r)` holds (0 for none).
+fn mean_pressure<const D: usize>(sim: &Sim<D>, take: impl Fn(Real) -> bool) -> Real {
+    let (sum, n) = radial_samples(sim)
+        .filter(|&(r, _)| take(r))
+        .fold((0.0, 0usize), |(s, n), (_, p)| (s + p, n + 1));
+    sum / n.max(1) as Real
+}
+
 /// Mean fluid pressure, minus the mean for r > R + 3h, in `bins` bins of width `bin` of the
 /// distance from the liquid centre (`None` for an empty bin).
 fn radial_pressure<const D: usize>(
@@ -248,27 +268,16 @@ fn radial_pressure<const D: usize>(
     bin: Real,
     bins: usize,
 ) -> Vec<Option<Real>> {
-    let c = liquid_centre(sim);
     let h = Kernel::<D>::h(&sim.kernel);
     let (mut sum, mut count) = (vec![0.0; bins], vec![0usize; bins]);
-    let (mut pout, mut nout) = (0.0, 0usize);
-    for i in 0..sim.parts.n_real {
-        if !sim.phases.get(sim.parts.phase[i]).is_fluid() {
-            continue;
-        }
-        let r = norm(&offset(sim, &sim.parts.pos[i], &c));
-        let p = sim.parts.p[i];
-        if r > radius + 3.0 * h {
-            pout += p;
-            nout += 1;
-        }
+    for (r, p) in radial_samples(sim) {
         let k = (r / bin) as usize;
         if k < bins {
             sum[k] += p;
             count[k] += 1;
         }
     }
-    let pout = pout / nout.max(1) as Real;
+    let pout = mean_pressure(sim, |r| r > radius + 3.0 * h);
     (0..bins)
         .map(|k| (count[k] > 0).then(|| sum[k] / count[k] as Real - pout))
         .collect()
@@ -298,23 +307,8 @@ fn drop_radius(case: &Case) -> Real {
 
 /// Mean p inside r < R − 3h minus mean p outside r > R + 3h (about the liquid centre).
 pub fn laplace_jump<const D: usize>(sim: &Sim<D>, radius: Real) -> Real {
-    let c = liquid_centre(sim);
     let h = Kernel::<D>::h(&sim.kernel);
-    let (mut pin, mut nin, mut pout, mut nout) = (0.0, 0usize, 0.0, 0usize);
-    for i in 0..sim.parts.n_real {
-        if !sim.phases.get(sim.parts.phase[i]).is_fluid() {
-            continue;
-        }
-        let r = norm(&offset(sim, &sim.parts.pos[i], &c));
-        if r < radius - 3.0 * h {
-            pin += sim.parts.p[i];
-            nin += 1;
-        } else if r > radius + 3.0 * h {
-            pout += sim.parts.p[i];
-            nout += 1;
-        }
-    }
-    pin / nin.max(1) as Real - pout / nout.max(1) as Real
+    mean_pressure(sim, |r| r < radius - 3.0 * h) - mean_pressure(sim, |r| r > radius + 3.0 * h)
 }
 
 /// Radius of the colour = ½ level along `n_rays` rays from the liquid centre (2D), by sampling

@@ -9,96 +9,68 @@
 //! q(t) ≈ e^{−βt} (A cos ωt + B sin ωt) + C₀ + C₁ t over the whole run uses every sample and is
 //! insensitive to both.
 //!
-//! **The reference (session 10): Lamb's period, as the issue states it.** The fitted damped period
-//! 2π/ω_d is compared with Lamb's ω_L² = 6σ/((ρ_l + ρ_g) R³) at the drop's radius and liquid
-//! density as run (Σ V and Σ m of the liquid averaged over the samples; the lattice disc and its
-//! Laplace compression make R 0.2484 at dx = 0.01 and 0.2458 at dx = 0.02 instead of 0.25), taken
-//! as a damped oscillator at the fitted rate: T_Lamb = 2π/√(ω_L² − β²). The linear viscous normal
-//! mode of the drop in its periodic box ([`super::normal_mode`], the reference of sessions 5–9,
-//! T_ref in the paragraphs below) is printed beside it. Why Lamb's: the normal mode's period is
-//! 8.0 % longer than Lamb's at ratio 1 (5.7 % from the interfacial vorticity layer, 2.2 % from the
-//! box's images; 1.2 % at ratio 770), and the layer, δ = √(ν/ω) ≈ 0.02, is 1–2 dx thick at these
-//! resolutions, thinner than the kernel's support (2.6 dx): the SPH drop does not resolve it and
-//! oscillates at Lamb's period (the session-8 paragraph below). A check against the normal mode
-//! then reads whichever part of the signal happens to sit near it. Measured (session 10, ratio 1,
-//! the committed model; each window a separate fit of the same run, against Lamb's period damped at
-//! that window's β):
+//! **The reference: the linear viscous mode 2 of the drop in its box** ([`super::normal_mode`]),
+//! i.e. the issue's Lamb frequency ω_L² = 6σ/((ρ_l + ρ_g) R³) with its exact viscous and image
+//! corrections, at the drop's radius and liquid density as run (Σ V and Σ m of the liquid
+//! averaged over the samples). Lamb's inviscid period, damped at the fitted rate,
+//! T_Lamb = 2π/√(ω_L² − β²), is printed beside it. At ratio 770 the two differ by 1.2 %; at
+//! ratio 1 by 8.0 % at the case's Oh = η/√(ρσR) = 0.01: 5.7 % from the vorticity layer at the
+//! interface (δ = √(ν/ω) ≈ 0.019; at equal densities the inner and outer potential flows slip
+//! past each other, so the layer's correction is O(√Oh), not O(Oh) as on a free drop) and 2.2 %
+//! from the images of the periodic box (side 4R). That the viscous mode is the drop's period is
+//! measured (session 12, ratio 1, h = 1.6 dx, a = 3, the fit over t ≤ 1.5; the sample with both
+//! phases' viscosity changed):
 //!
-//! | window t ≤      | 0.45   | 0.5    | 0.7    | 0.9    | 1.1    | 1.5 (the check) |
-//! |-----------------|--------|--------|--------|--------|--------|-----------------|
-//! | R/dx = 12.5     | −2.8 % | −1.7 % | +1.6 % | +3.8 % | +4.6 % | +3.7 % (β 0.60) |
-//! | R/dx = 25       | −3.8 % | −1.0 % | +1.0 % | −0.5 % | −0.9 % | −1.8 % (β 2.44) |
+//! | ν of both phases                 | 0.005 (the case) | 0.01          | 0.02          | 0.04          |
+//! |----------------------------------|------------------|---------------|---------------|---------------|
+//! | T / T_ref − 1, R/dx = 25         | +0.17 %          | +1.38 %       | +3.94 %       | +1.79 %       |
+//! | T / T_ref − 1, R/dx = 12.5       | +1.16 %          | +0.47 %       | +1.72 %       | +1.81 %       |
+//! | T / T_Lamb − 1, R/dx = 25        | +7.56 %          | +11.18 %      | +17.76 %      | +20.63 %      |
+//! | β fitted / theory, R/dx = 25     | 0.844 / 0.854    | 1.873 / 1.260 | 2.263 / 1.890 | 3.142 / 2.942 |
 //!
-//! So the drop's period is Lamb's within ±5 % in every window, with a window spread of ±3 %;
-//! against the viscous normal mode the same fits are 3.7 % and 7.6 % short (over t ≤ 1.5). The
-//! check fits the whole run (the most samples; the early windows hold 1–1.5 periods). At ratio 770
-//! the full-resolution fit (T = 8.236, β 0.078, R = 0.2485, ρ_l = 776.5; `sph-solve validate`,
-//! session 10) is 7.57 % short of Lamb's damped period (8.12 % of the normal mode's), 5.92 % at
-//! R/dx = 12.5: the drop is stiff, as its static curvature bias says (+11 % in 2D,
-//! [`crate::physics::surface_tension`] step 5).
+//! The drop's period follows the viscous mode's over an 8× range of viscosity, where Lamb's
+//! stays put. Sessions 5–9 compared with the viscous mode too; sessions 10–11 compared with
+//! Lamb's, because at the default h = 1.3 dx the fits sat near it — fits of a signal the
+//! spurious currents dominate (below), whose figures said little about the period.
 //!
-//! Sessions 5–9 compared with the normal mode because the SPH drop, fitted over t ≤ 1.5 at the
-//! strain rate a = 3, gave ω_d 13.59 at R/dx = 12.5 and 12.97 at R/dx = 25 against the theory's
-//! 12.83 (R = 0.25), i.e. +6.4 % from Lamb's period at R/dx = 25 and −1.1 % from the theory;
-//! the session-8 paragraph below shows that those figures came from the late, noise-level part
-//! of the signal.
+//! **Why h = 1.6 dx in the ratio-1 case.** At this low viscosity the drop's spurious currents
+//! (a drop at rest at R/dx = 25: kinetic energy 7e-4, median u_max 0.19 at h = 1.3 dx, 0.10 at
+//! 1.6 dx) stir the mode's coordinate as much as the mode moves it once it has decayed for a
+//! period: at h = 1.3 dx and R/dx = 25 the half-periods between crossings ran 0.214, 0.229,
+//! 0.286, 0.300 and the amplitude grew between the second and third; the fit's residual and
+//! period depended on the start's strain rate a as noise does (fit against Lamb's period; a
+//! larger a is a larger mode, ε ≈ aR/(2ω)):
 //!
-//! Figures (fit, t ≤ 1.5, ratio 1) of before: the CSF of before the band-averaged curvature of
-//! [`crate::physics::surface_tension`] gives 5.0 % at R/dx = 12.5 (rms residual of the fit
-//! 38 %: the signal is mostly noise); at R/dx = 25 its signal is no oscillation at all (the
-//! zero-crossing reading was 35.9 %). With the band average and a = 1: 1.8 % at R/dx = 12.5
-//! (residual 23 %) and 10.3 % *short* at R/dx = 25 (residual 46 %; 16.7 % short of the viscous
-//! theory): at a = 1 the mode's amplitude is ≈ 0.9 dx and its speed 0.125, while the spurious
-//! currents of the drop at rest reach u_max 0.34 on average (1.13 at most) at this case's low
-//! viscosity, so the signal is driven noise (the fitted β was 0 at R/dx = 12.5, where the theory
-//! damps at 0.85).
+//! | a (h = 1.3 dx, R/dx = 25) | 2       | 3       | 4      | 5      | 6       | 7       |
+//! |---------------------------|---------|---------|--------|--------|---------|---------|
+//! | T / T_Lamb − 1            | +20.2 % | +12.9 % | +8.7 % | +1.1 % | +11.2 % | +11.6 % |
+//! | rms residual of the fit   | 33.8 %  | 36.6 %  | 18.5 % | 10.1 % | 5.3 %   | 3.8 %   |
 //!
-//! A caveat of the window (session 7, CI size, ratio 1): the fit over t ≤ 1.5 is not the
-//! period of the first oscillations. Fitted over t ≤ 0.7 only (1.5 periods, rms residual 2 %),
-//! the committed model's drop has T = 0.449 (6.0 % short of T_ref = 0.478 at the run's
-//! R = 0.2458, 1.6 % from Lamb's inviscid 0.442 at that R), against 0.4623 (3.2 %) over
-//! t ≤ 1.5; a model whose mode decays faster (β 1.3 against the theory's 0.87: the tensor
-//! curvature with the renormalized force gradient of
-//! [`crate::physics::surface_tension`], step 5) has the same early period (0.444) but, its
-//! amplitude at the noise level after t ≈ 0.8, fits 0.4445 (7.0 %) over t ≤ 1.5.
+//! The clean fits (a = 6, 7) are 3.2 % and 3.5 % longer than the viscous mode: a drop this
+//! deformed (ε ≈ 0.22–0.25 R) oscillates slower than a linear one (Zrnic & Brenn 2021, JFM
+//! 923 A9: −5 % in frequency at an aspect ratio of 1.5 in 3D). At h = 1.6 dx and a = 3 the
+//! residual is 6.0 %, the half-periods 0.238–0.255 and the swings decay by 0.84, 0.81, 0.79,
+//! 0.71 per half period (the theory: 0.81). Particle shifting (`physics.shifting` 0.1 / 1 at
+//! h = 1.3 dx) also cleans the signal (residual 11.2 % / 8.1 %, T 1.3 % short / 1.8 % long of the
+//! viscous mode at R/dx = 25) but is not used by the atomizer case; a wider kernel is.
 //!
-//! **The tensor curvature (session 11) at full resolution: the whole-run fit reads the tail.**
-//! With the tensor curvature and the renormalized force gradient of
-//! [`crate::physics::surface_tension`] (steps 1 and 5) the CI-size checks read 2.91 % (ratio 1)
-//! and 1.63 % (ratio 770), the full-resolution ratio 770 8.40 % (T = 8.128, β 0.040), but the
-//! full-resolution ratio 1 fits T = 0.5086 over t ≤ 1.5, 12.94 % off Lamb's damped period, with
-//! an rms residual of 36.6 %: the fit is not of a damped cosine. The same run fitted over
-//! shorter windows (each a separate run to that time; β of the fit in brackets):
+//! **The mode's energy budget.** The check also reports the damping rate each force term
+//! contributes: with q = ½ Σ m (x² − y²) of the liquid about its centre, q̈ = Σ_k Q_k + Σ m
+//! (u² − v²) exactly, Q_k = Σ F_k·(x, −y) the generalized force of term k (pressure, surface
+//! tension, the rest: viscosity; [`crate::sim::Simulation::force_terms`]), and between two passes
+//! of the drop through round (q = 0, where the conservative work cancels) a term
+//! Q = −k q − 2β q̇ does the work −2β ∫ q̇² dt, so β_k = −∫ Q_k q̇ dt / (2 ∫ q̇² dt). The liquid's
+//! budget is not the drop's at ratio 1 (the gas carries half the mode's inertia and reaches the
+//! liquid only through the pressure), but a surface force that feeds the mode shows as a
+//! negative β. Measured (session 12): at ratio 770, CI size, −0.028 from surface tension
+//! against +0.030 from viscosity, so the drop does not decay (β 0.002 fitted, theory 0.058: the
+//! discrete surface force is not conservative); at ratio 1, h = 1.6 dx, +0.42 (R/dx = 25) and
+//! −0.16 (R/dx = 12.5) from surface tension against +0.61 / +0.58 from viscosity.
 //!
-//! | window t ≤      | 0.5             | 0.7            | 0.9            | 1.1            | 1.5             |
-//! |-----------------|-----------------|----------------|----------------|----------------|-----------------|
-//! | R/dx = 25       | 5.70 % (0.04)   | 1.39 % (0.00)  | 1.52 % (0.00)  | 4.50 % (0.16)  | 12.94 % (0.30)  |
-//! | rms residual    | 3.3 %           | 7.1 %          | 13.3 %         | 22.2 %         | 36.6 %          |
-//!
-//! The report's plot shows why: over the first two periods the drop follows Lamb's period
-//! without decaying (β ≈ 0 against the viscous theory's 0.86; the second maximum of the
-//! normalized signal is 1.00 against 0.90 for the first), and its third period is about 20 %
-//! longer; one damped cosine cannot fit both. The scalar model's fit at this resolution had
-//! β = 2.44. Not understood yet: the mode's energy balance under the new model (the session-8
-//! force projection below, which found the surface force feeding the ratio-770 mode then) is
-//! the next measurement. The check still fits the whole run: a shorter window chosen after
-//! seeing this result would be choosing the answer.
-//!
-//! **The ratio-1 check at full resolution (session 8): a figure of the late noise.** After the
-//! equal split of the surface force (which at ratio 1 moves each side's share by the old weight's
-//! density error, ≈ 0.5 %), the full-resolution fit over t ≤ 1.5 reads T = 0.4489, 7.57 % short of
-//! T_ref (β = 2.44, rms residual 20 %; 0.25 % before). Fitted over the first periods, where the
-//! mode stands out (samples every 0.005, SciPy least squares of the same model), T = 0.4508 /
-//! 0.4581 / 0.4534 over t ≤ 0.5 / 0.7 / 0.9 (rms residual 3–10 %, β 1.4–2.2) at R/dx = 25 and
-//! 0.4387 / 0.4504 / 0.4595 (β 0.54–0.63) at R/dx = 12.5 (session 7, before the split: 0.449 over t
-//! ≤ 0.7): within 0.5–2 % of Lamb's inviscid period at the run's radius (0.449 and 0.442) and 5–8 %
-//! short of the viscous normal mode. The normal mode's 8 % longer period comes from the interfacial
-//! vorticity layer, δ = √(ν/ω) ≈ 0.02 = 2 dx at R/dx = 25 (1 dx at 12.5): thinner than the kernel's
-//! support (2.6 dx), so these resolutions do not resolve it, oscillate at Lamb's period and damp at
-//! a resolution-dependent rate (0.6 at R/dx = 12.5, 1.4–2.4 at 25, theory 0.86). The passes of
-//! before (3.2 %, 0.25 %) came from fits whose late, noise-level part happened to sit near T_ref.
-//! Hence session 10's reference, Lamb's (above); checking the viscous correction would need the
-//! layer resolved (R/dx ≳ 100, or a lower viscosity with the spurious currents under control).
+//! Figures of before, for the record: at ratio 770 (h = 1.3 dx, `sph-solve validate`,
+//! 2026-12-20) the full-resolution fit is T = 8.128, 9.35 % short of the viscous mode (8.40 % of
+//! Lamb's); the drop is stiff, as its static curvature bias says. The scalar curvature of
+//! sessions 6–10 fitted β = 2.44 at ratio 1, R/dx = 25.
 //!
 //! **The ratio-770 drop's growing mode 2 (sessions 7–8: found and fixed).** Until session 8
 //! `validate --only oscillating-droplet-ratio770-2d` fitted T = 11.78 at R/dx = 25 (31.4 %
@@ -414,10 +386,10 @@ pub fn mode_of(case: &Case) -> Result<DropMode, ValidationError> {
 }
 
 /// Oscillating droplet (2D, mode 2), started by a planar strain velocity: the damped angular
-/// frequency ω_d of I_xx − I_yy of the liquid, fitted as in the module doc, against Lamb's
-/// ω_L² = 6σ / ((ρ_l + ρ_g) R³) at the drop's R and ρ_l as run, damped at the fitted rate; the
-/// linear viscous normal mode of the drop in its box ([`super::normal_mode`]) and its damping
-/// are shown beside it. `bar`: 5 % at density ratio 1, 10 % at 770.
+/// frequency ω_d of I_xx − I_yy of the liquid, fitted as in the module doc, against the linear
+/// viscous normal mode of the drop in its box ([`super::normal_mode`]) at the drop's R and ρ_l
+/// as run; Lamb's ω_L² = 6σ / ((ρ_l + ρ_g) R³) damped at the fitted rate and the mode's energy
+/// budget per force term are shown beside it. `bar`: 5 % at density ratio 1, 10 % at 770.
 pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, ValidationError> {
     let t0 = Instant::now();
     let nominal = mode_of(case)?;
@@ -506,30 +478,30 @@ pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, Valida
         checks: vec![
             Check {
                 quantity: format!(
-                    "|T − T_Lamb| / T_Lamb, T = 2π/ω_d = {measured:.4} from the damped-cosine fit \
+                    "|T − T_ref| / T_ref, T = 2π/ω_d = {measured:.4} from the damped-cosine fit \
                      of I_xx − I_yy over t ≤ {} (β = {:.3}, theory {:.3}; rms residual \
-                     {:.1} %; {:+.2} % from the linear viscous mode 2 of the drop in its box, \
-                     T = {period:.4}; the mode's energy budget from its first pass through round to its last: damping rate \
-                     {:+.3} from pressure, {:+.3} from surface tension, {:+.3} from viscosity, \
-                     {:+.3} kinetic)",
+                     {:.1} %; {:+.2} % from Lamb's inviscid period at the fitted β, \
+                     T_Lamb = 2π/√(ω_L² − β²) = {lamb:.4}; the mode's energy budget from its \
+                     first pass through round to its last: damping rate {:+.3} from pressure, \
+                     {:+.3} from surface tension, {:+.3} from viscosity, {:+.3} kinetic)",
                     case.time.end_time,
                     fit.damping,
                     -theory.re,
                     100.0 * fit.residual,
-                    100.0 * (measured / period - 1.0),
+                    100.0 * (measured / lamb - 1.0),
                     whole[0],
                     whole[1],
                     whole[2],
                     whole[3],
                 ),
                 reference: format!(
-                    "Lamb's ω_L² = 6σ/((ρ_l + ρ_g) R³) at the drop's R = {:.4} and \
-                     ρ_l = {:.4} as run, damped at the fitted β: T_Lamb = 2π/√(ω_L² − β²) = \
-                     {lamb:.4}",
+                    "the linear viscous mode 2 of the drop in its periodic box: Lamb's \
+                     ω_L² = 6σ/((ρ_l + ρ_g) R³) with its exact viscous and image corrections, \
+                     at the drop's R = {:.4} and ρ_l = {:.4} as run: T_ref = {period:.4}",
                     mode.radius, mode.inner.density
                 ),
                 bar,
-                measured: (measured - lamb).abs() / lamb,
+                measured: (measured - period).abs() / period,
                 unit: Unit::Percent,
             },
             Check {
