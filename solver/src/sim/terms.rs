@@ -4,18 +4,19 @@
 
 use super::{surface_forces, Simulation};
 use crate::kernel::Kernel;
-use crate::math::{sub, Vector};
+use crate::math::{norm, sub, Vector};
 use crate::pairs::OWNED_FLUID;
 
 /// Forces (not accelerations) on the particles `0..n_real`, zero on all but the owned fluid.
 #[derive(Clone, Debug, Default)]
 pub struct ForceTerms<const D: usize> {
-    /// The pressure part of the pair forces, −m Σ_j (p_i/σ_i² + p_j/σ_j²) ∇_i W_ij.
+    /// The pressure part of the pair forces, −Σ_j (p_i/σ_i² + p_j/σ_j²) ∇_i W_ij (walls
+    /// included, at the pressure the wall condition gave them).
     pub pressure: Vec<Vector<D>>,
     /// The surface-tension force (zero in a case without surface tension).
     pub surface: Vec<Vector<D>>,
-    /// The rest of m (a − g): the viscous force, and the mean-velocity forcing where a case has
-    /// one. Taken as the remainder because the step's viscous term used the half-step velocity,
+    /// The rest of m (a − g): the viscous force, and where a case has them the mean-velocity
+    /// forcing and the accelerations prescribed in inlet and outlet buffers. Taken as the remainder because the step's viscous term used the half-step velocity,
     /// which the closing half kick has since overwritten.
     pub other: Vec<Vector<D>>,
 }
@@ -48,7 +49,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         for &[i, j] in &self.ws.pairs.fluid {
             let (i, j) = (i as usize, j as usize);
             let r = sub(&pos[i], &pos[j]);
-            let f = -(ps2[i] + ps2[j]) * self.kernel.grad_factor(crate::math::norm(&r)) * scale;
+            let f = -(ps2[i] + ps2[j]) * self.kernel.grad_factor(norm(&r)) * scale;
             for d in 0..D {
                 pressure[i][d] += f * r[d];
                 if self.ws.pairs.symmetric {

@@ -63,8 +63,10 @@
 //! budget is not the drop's at ratio 1 (the gas carries half the mode's inertia and reaches the
 //! liquid only through the pressure), but a surface force that feeds the mode shows as a
 //! negative β. Measured (session 12): at ratio 770, CI size, −0.028 from surface tension
-//! against +0.030 from viscosity, so the drop does not decay (β 0.002 fitted, theory 0.058: the
-//! discrete surface force is not conservative); at ratio 1, h = 1.6 dx, +0.42 (R/dx = 25) and
+//! against +0.030 from viscosity, so the drop does not decay (β 0.002 fitted, theory 0.058: net
+//! work of the discrete surface force between round shapes, which a continuum one cannot do;
+//! a non-conservative discrete force or energy released by the band's relaxation, not told
+//! apart yet); at ratio 1, h = 1.6 dx, +0.42 (R/dx = 25) and
 //! −0.16 (R/dx = 12.5) from surface tension against +0.61 / +0.58 from viscosity.
 //!
 //! Figures of before, for the record: at ratio 770 (h = 1.3 dx, `sph-solve validate`,
@@ -164,7 +166,8 @@ fn median(v: &mut [Real]) -> Real {
 /// The drop's mode-2 coordinate q = ½ Σ m (x² − y²) of the liquid about its centre of mass, its
 /// rate q̇ = Σ m (x u − y v), and the generalized forces Q = Σ F·(x, −y) of each force term
 /// ([`crate::sim::ForceTerms`]) with the kinetic part Σ m (u² − v²) (velocities relative to the
-/// liquid's mean), so that q̈ = Q_pressure + Q_surface + Q_other + kinetic exactly.
+/// liquid's mean), so that q̈ = Q_pressure + Q_surface + Q_other + kinetic (exactly in
+/// continuous time).
 #[derive(Clone, Copy, Debug)]
 struct ModeSample {
     t: Real,
