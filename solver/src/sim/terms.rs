@@ -4,8 +4,9 @@
 
 use super::{surface_forces, Simulation};
 use crate::kernel::Kernel;
-use crate::math::{norm, sub, Vector};
+use crate::math::Vector;
 use crate::pairs::OWNED_FLUID;
+use crate::physics::forces::pair_force_parts;
 
 /// Forces (not accelerations) on the particles `0..n_real`, zero on all but the owned fluid.
 #[derive(Clone, Debug, Default)]
@@ -16,8 +17,9 @@ pub struct ForceTerms<const D: usize> {
     /// The surface-tension force (zero in a case without surface tension).
     pub surface: Vec<Vector<D>>,
     /// The rest of m (a − g): the viscous force, and where a case has them the mean-velocity
-    /// forcing and the accelerations prescribed in inlet and outlet buffers. Taken as the remainder because the step's viscous term used the half-step velocity,
-    /// which the closing half kick has since overwritten.
+    /// forcing and the accelerations prescribed in inlet and outlet buffers. Taken as the
+    /// remainder because the step's viscous term used the half-step velocity, which the closing
+    /// half kick has since overwritten.
     pub other: Vec<Vector<D>>,
 }
 
@@ -43,17 +45,26 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         }
         std::mem::swap(&mut surface, &mut self.parts.acc);
         let mut pressure = vec![[0.0; D]; len];
-        let ps2 = &self.ws.factors.p_over_sigma2;
         let scale = self.physics.gradient_scale;
-        let pos = &self.parts.pos;
+        let n_phases = self.phases.phases.len();
         for &[i, j] in &self.ws.pairs.fluid {
             let (i, j) = (i as usize, j as usize);
-            let r = sub(&pos[i], &pos[j]);
-            let f = -(ps2[i] + ps2[j]) * self.kernel.grad_factor(norm(&r)) * scale;
+            let (f, _) = pair_force_parts(
+                &self.kernel,
+                i,
+                j,
+                &self.parts.pos,
+                &self.parts.vel,
+                &self.parts.phase,
+                n_phases,
+                &self.eta_pair,
+                &self.ws.factors.p_over_sigma2,
+                &self.ws.factors.inv_sigma2,
+            );
             for d in 0..D {
-                pressure[i][d] += f * r[d];
+                pressure[i][d] += scale * f[d];
                 if self.ws.pairs.symmetric {
-                    pressure[j][d] -= f * r[d];
+                    pressure[j][d] -= scale * f[d];
                 }
             }
         }

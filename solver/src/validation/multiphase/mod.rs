@@ -42,7 +42,7 @@ fn advance<const D: usize>(
     sim: &mut Sim<D>,
     case: &Case,
     t_end: Real,
-    mut each: impl FnMut(&Sim<D>),
+    mut each: impl FnMut(&mut Sim<D>),
 ) -> Result<(), ValidationError> {
     while sim.time < t_end {
         sim.step().map_err(blow_up(case))?;
@@ -252,14 +252,6 @@ fn radial_samples<const D: usize>(sim: &Sim<D>) -> impl Iterator<Item = (Real, R
         .map(move |i| (norm(&offset(sim, &sim.parts.pos[i], &c)), sim.parts.p[i]))
 }
 
-/// Mean of the pressures of the samples for which `take(r)` holds (0 for none).
-fn mean_pressure<const D: usize>(sim: &Sim<D>, take: impl Fn(Real) -> bool) -> Real {
-    let (sum, n) = radial_samples(sim)
-        .filter(|&(r, _)| take(r))
-        .fold((0.0, 0usize), |(s, n), (_, p)| (s + p, n + 1));
-    sum / n.max(1) as Real
-}
-
 /// Mean fluid pressure, minus the mean for r > R + 3h, in `bins` bins of width `bin` of the
 /// distance from the liquid centre (`None` for an empty bin).
 fn radial_pressure<const D: usize>(
@@ -270,14 +262,19 @@ fn radial_pressure<const D: usize>(
 ) -> Vec<Option<Real>> {
     let h = Kernel::<D>::h(&sim.kernel);
     let (mut sum, mut count) = (vec![0.0; bins], vec![0usize; bins]);
+    let (mut pout, mut nout) = (0.0, 0usize);
     for (r, p) in radial_samples(sim) {
+        if r > radius + 3.0 * h {
+            pout += p;
+            nout += 1;
+        }
         let k = (r / bin) as usize;
         if k < bins {
             sum[k] += p;
             count[k] += 1;
         }
     }
-    let pout = mean_pressure(sim, |r| r > radius + 3.0 * h);
+    let pout = pout / nout.max(1) as Real;
     (0..bins)
         .map(|k| (count[k] > 0).then(|| sum[k] / count[k] as Real - pout))
         .collect()
@@ -308,7 +305,17 @@ fn drop_radius(case: &Case) -> Real {
 /// Mean p inside r < R − 3h minus mean p outside r > R + 3h (about the liquid centre).
 pub fn laplace_jump<const D: usize>(sim: &Sim<D>, radius: Real) -> Real {
     let h = Kernel::<D>::h(&sim.kernel);
-    mean_pressure(sim, |r| r < radius - 3.0 * h) - mean_pressure(sim, |r| r > radius + 3.0 * h)
+    let (mut pin, mut nin, mut pout, mut nout) = (0.0, 0usize, 0.0, 0usize);
+    for (r, p) in radial_samples(sim) {
+        if r < radius - 3.0 * h {
+            pin += p;
+            nin += 1;
+        } else if r > radius + 3.0 * h {
+            pout += p;
+            nout += 1;
+        }
+    }
+    pin / nin.max(1) as Real - pout / nout.max(1) as Real
 }
 
 /// Radius of the colour = ½ level along `n_rays` rays from the liquid centre (2D), by sampling

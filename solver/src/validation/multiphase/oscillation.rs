@@ -109,7 +109,7 @@
 //! background pressure of 10 with it 1.22 dx.
 
 use super::normal_mode::{square_lattice_image, DropMode, Fluid};
-use super::{blow_up, ValidationError};
+use super::{advance, ValidationError};
 use super::{
     drop_radius, drop_resolution, liquid, liquid_centre, offset, start, surface_tension_of,
 };
@@ -405,22 +405,21 @@ pub fn oscillating_droplet(case: &Case, bar: Real) -> Result<Measurement, Valida
     // At most ~1000 samples: the fit's cost is linear in them, and the oscillation needs ≳ 50
     // per period.
     let every = case.time.end_time / 1000.0;
-    while sim.time < case.time.end_time {
-        sim.step().map_err(blow_up(case))?;
-        if sim.time - last < every {
-            continue;
+    advance(&mut sim, case, case.time.end_time, |s| {
+        if s.time - last < every {
+            return;
         }
-        last = sim.time;
-        let sample = mode_sample(&mut sim);
-        for i in 0..sim.parts.n_real {
-            if liquid(&sim, i) {
-                volume += 1.0 / sim.parts.sigma[i];
-                mass += sim.parts.mass[i];
+        last = s.time;
+        let sample = mode_sample(s);
+        for i in 0..s.parts.n_real {
+            if liquid(s, i) {
+                volume += 1.0 / s.parts.sigma[i];
+                mass += s.parts.mass[i];
             }
         }
-        signal.push((sim.time, 2.0 * sample.q));
+        signal.push((s.time, 2.0 * sample.q));
         budget.push(sample);
-    }
+    })?;
     let samples = signal.len().max(1) as Real;
     let mode = DropMode {
         radius: (volume / samples / PI).sqrt(),
