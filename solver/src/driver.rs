@@ -1,18 +1,22 @@
-//! From a case to a running simulation: dimension and kernel are chosen here, once, and the
-//! rest of the run talks to the monomorphized simulation through the [`Solver`] trait.
-//! [`run`] is the library entry point of `sph-solve init|run`.
+//! From a case to a running simulation, and the time loop of every run: [`simulation_from_case`]
+//! builds the typed [`Simulation`] of a case (dimension and kernel chosen once, in
+//! [`crate::dispatch`]); [`time_loop`] steps it and writes its output through a [`StepOutput`]
+//! (the serial series here, the pieces of [`crate::parallel::run`]). [`init`] and [`run`] are
+//! the serial entry points of `sph-solve init|run`.
 
-use crate::case::{build_domain, Case, CaseError, KernelChoice, PairsChoice};
+use crate::case::{build_domain, Case, CaseError, PairsChoice};
+use crate::dispatch::{with_dimension_and_kernel, Typed};
 use crate::grid::Grid;
 use crate::io::output::{open_series, series_path, write_step};
 use crate::io::restart::{find_series, read_state, stored_case, RestartError, StoredState};
 use crate::io::IoError;
-use crate::kernel::{Kernel, Quintic, Wendland};
+use crate::kernel::Kernel;
 use crate::math::{from_slice, Real};
 use crate::pairs::PairOrder;
+use crate::physics::open_boundaries::FlowTotals;
 use crate::physics::timestep::{Limit, TimeStepFactors};
 use crate::physics::PhysicsParams;
-use crate::sim::{BlowUp, Integration, Simulation, StepInfo, Switches, Timers};
+use crate::sim::{BlowUp, Integration, Simulation, Switches};
 use sph_h5part::Writer;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -69,67 +73,6 @@ impl std::fmt::Display for OutputReport {
             self.inflow,
             self.outflow
         )
-    }
-}
-
-/// A simulation of any dimension and kernel.
-pub trait Solver {
-    fn initialize(&mut self) -> Result<(), BlowUp>;
-    fn step(&mut self) -> Result<StepInfo, BlowUp>;
-    fn time(&self) -> Real;
-    fn solver_step(&self) -> u64;
-    fn particle_count(&self) -> usize;
-    fn max_speed(&self) -> Real;
-    fn max_density_error(&self) -> Real;
-    fn write(&self, w: &mut Writer, index: u64) -> Result<(), IoError>;
-    fn timers(&self) -> &Timers;
-    fn timers_mut(&mut self) -> &mut Timers;
-    /// Cumulative (in, out) particle counts of the permeable boundaries.
-    fn flow_counts(&self) -> (u64, u64);
-}
-
-impl<const D: usize, K: Kernel<D>> Solver for Simulation<D, K> {
-    fn initialize(&mut self) -> Result<(), BlowUp> {
-        Simulation::initialize(self)
-    }
-    fn step(&mut self) -> Result<StepInfo, BlowUp> {
-        Simulation::step(self)
-    }
-    fn time(&self) -> Real {
-        self.time
-    }
-    fn solver_step(&self) -> u64 {
-        self.step
-    }
-    fn particle_count(&self) -> usize {
-        self.parts.n_real
-    }
-    fn max_speed(&self) -> Real {
-        Simulation::max_speed(self)
-    }
-    fn max_density_error(&self) -> Real {
-        Simulation::max_density_error(self)
-    }
-    fn write(&self, w: &mut Writer, index: u64) -> Result<(), IoError> {
-        let flow = self.boundaries.totals(None).attributes();
-        write_step(
-            w,
-            index,
-            self.time,
-            self.step,
-            &self.parts,
-            &self.phases,
-            &flow,
-        )
-    }
-    fn timers(&self) -> &Timers {
-        &self.timers
-    }
-    fn timers_mut(&mut self) -> &mut Timers {
-        &mut self.timers
-    }
-    fn flow_counts(&self) -> (u64, u64) {
-        (self.boundaries.inflow_count, self.boundaries.outflow_count)
     }
 }
 
@@ -214,7 +157,7 @@ pub fn simulation_from_case<const D: usize, K: Kernel<D>>(
         step,
     );
     sim.surface = surface;
-    sim.boundaries = crate::boundaries::PermeableBoundaries::new(case);
+    sim.boundaries = crate::physics::open_boundaries::PermeableBoundaries::new(case);
     sim.forcing = case
         .forcing_slots()
         .zip(case.forcing.as_ref())
@@ -229,31 +172,6 @@ pub fn simulation_from_case<const D: usize, K: Kernel<D>>(
             )
         });
     Ok(sim)
-}
-
-fn boxed<const D: usize, K: Kernel<D>>(
-    case: &Case,
-    restart: Option<(&Path, u64)>,
-) -> Result<Box<dyn Solver>, SolverError> {
-    let stored = match restart {
-        Some((series, index)) => Some(read_state::<D>(series, index)?),
-        None => None,
-    };
-    Ok(Box::new(simulation_from_case::<D, K>(case, stored)?))
-}
-
-/// The solver for `case`, fresh (`restart = None`) or from step `index` of a series.
-pub fn make_solver(
-    case: &Case,
-    restart: Option<(&Path, u64)>,
-) -> Result<Box<dyn Solver>, SolverError> {
-    match (case.dimension, case.kernel) {
-        (2, KernelChoice::Wendland) => boxed::<2, Wendland>(case, restart),
-        (2, KernelChoice::Quintic) => boxed::<2, Quintic>(case, restart),
-        (3, KernelChoice::Wendland) => boxed::<3, Wendland>(case, restart),
-        (_, KernelChoice::Quintic) => boxed::<3, Quintic>(case, restart),
-        (_, KernelChoice::Wendland) => boxed::<3, Wendland>(case, restart),
-    }
 }
 
 /// How far a run goes. With neither limit the case's end time applies.
@@ -285,27 +203,158 @@ pub struct RunSummary {
     pub wall_seconds: Real,
 }
 
-/// Write only the initial state (Step#0) of a case (`sph-solve init`).
-pub fn init(case: &Case, out_dir: &Path) -> Result<PathBuf, SolverError> {
-    let mut solver = make_solver(case, None)?;
-    let series = series_path(out_dir, case);
-    solver.initialize().map_err(|blow_up| SolverError::BlowUp {
-        blow_up: Box::new(blow_up),
-        last_output: None,
-        series: series.clone(),
-    })?;
-    remove_old(&series)?;
-    let mut w = open_series(out_dir, case, &solver_phases_of(case)?)?;
-    solver.write(&mut w, 0)?;
-    w.finish().map_err(IoError::from)?;
-    Ok(series)
+/// Callbacks of a run (called on rank 0 only).
+pub struct Callbacks<'a> {
+    pub on_output: &'a mut dyn FnMut(&OutputReport),
+    pub on_step: &'a mut dyn FnMut(Real, u64),
+    /// Log lines of the parallel machinery (re-balancing).
+    pub on_log: &'a mut dyn FnMut(&str),
 }
 
-fn solver_phases_of(case: &Case) -> Result<crate::particles::PhaseTable, CaseError> {
-    Ok(match case.dimension {
-        2 => build_domain::<2>(case)?.phases,
-        _ => build_domain::<3>(case)?.phases,
+/// Where a run's output steps go: the serial series ([`Writer`]) or the pieces of a parallel
+/// run ([`crate::parallel::pieces`]).
+pub trait StepOutput<const D: usize> {
+    /// Write the state of `sim` as output step `index` (a collective call in a parallel run);
+    /// returns the inflow/outflow totals it stored.
+    fn write<K: Kernel<D>>(
+        &mut self,
+        index: u64,
+        sim: &Simulation<D, K>,
+    ) -> Result<FlowTotals, IoError>;
+    /// Close the series (a collective call in a parallel run).
+    fn finish(self) -> Result<(), IoError>;
+}
+
+impl<const D: usize> StepOutput<D> for Writer {
+    fn write<K: Kernel<D>>(
+        &mut self,
+        index: u64,
+        sim: &Simulation<D, K>,
+    ) -> Result<FlowTotals, IoError> {
+        let flow = sim.boundaries.totals(sim.reduce());
+        write_step(
+            self,
+            index,
+            sim.time,
+            sim.step,
+            &sim.parts,
+            &sim.phases,
+            &flow.attributes(),
+        )?;
+        Ok(flow)
+    }
+
+    fn finish(self) -> Result<(), IoError> {
+        Writer::finish(self).map_err(IoError::from)
+    }
+}
+
+/// The time loop of every run, serial or parallel: step until the limits, write an output step
+/// at every output interval and at the end (numbered on from `index`, the step the state
+/// came from), report each on rank 0 (`root`).
+pub fn time_loop<const D: usize, K: Kernel<D>>(
+    sim: &mut Simulation<D, K>,
+    mut output: impl StepOutput<D>,
+    mut index: u64,
+    case: &Case,
+    limits: RunLimits,
+    series: PathBuf,
+    root: bool,
+    cb: Callbacks<'_>,
+) -> Result<RunSummary, SolverError> {
+    let interval = case.time.output_interval;
+    let next_after = |t: Real| ((t / interval).floor() + 1.0) * interval;
+    let mut next_output = next_after(sim.time);
+    let end_time = match (limits.steps, limits.end_time) {
+        (_, Some(t)) => t,
+        (Some(_), None) => Real::INFINITY,
+        (None, None) => case.time.end_time,
+    };
+    let stop_step = limits.steps.map(|n| sim.step + n);
+    let started = Instant::now();
+    let first_step = sim.step;
+    let mut mark = (Instant::now(), sim.step);
+    let mut outputs = Vec::new();
+    loop {
+        if stop_step.is_some_and(|s| sim.step >= s) || sim.time >= end_time {
+            break;
+        }
+        let info = sim.step().map_err(|b| SolverError::BlowUp {
+            blow_up: Box::new(b),
+            last_output: Some(index),
+            series: series.clone(),
+        })?;
+        for e in sim.take_events() {
+            if root {
+                (cb.on_log)(&e);
+            }
+        }
+        if root {
+            (cb.on_step)(sim.time, sim.step);
+        }
+        let finishing = stop_step.is_some_and(|s| sim.step >= s) || sim.time >= end_time;
+        if sim.time >= next_output || finishing {
+            index += 1;
+            let flow = output.write(index, sim)?;
+            next_output = next_after(sim.time);
+            let reduce = sim.reduce();
+            let particles = reduce.sum(sim.parts.n_real as Real) as usize;
+            let elapsed = mark.0.elapsed().as_secs_f64().max(1e-9);
+            let report = OutputReport {
+                index,
+                step: sim.step,
+                time: sim.time,
+                dt: info.dt,
+                limit: info.limit,
+                particles,
+                max_speed: reduce.max(sim.max_speed()),
+                max_density_error: reduce.max(sim.max_density_error()),
+                rate: (sim.step - mark.1) as Real * particles as Real / elapsed,
+                inflow: flow.inflow_count,
+                outflow: flow.outflow_count,
+            };
+            mark = (Instant::now(), sim.step);
+            if root {
+                (cb.on_output)(&report);
+            }
+            outputs.push(report);
+        }
+    }
+    output.finish()?;
+    Ok(RunSummary {
+        series,
+        outputs,
+        steps: sim.step - first_step,
+        wall_seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+fn blow_up_at_start(series: &Path) -> impl FnOnce(BlowUp) -> SolverError + '_ {
+    move |b| SolverError::BlowUp {
+        blow_up: Box::new(b),
+        last_output: None,
+        series: series.to_path_buf(),
+    }
+}
+
+/// Write only the initial state (Step#0) of a case (`sph-solve init`).
+pub fn init(case: &Case, out_dir: &Path) -> Result<PathBuf, SolverError> {
+    struct Init<'a>(&'a Case, &'a Path);
+    impl Typed for Init<'_> {
+        type Output = Result<PathBuf, SolverError>;
+        fn call<const D: usize, K: Kernel<D>>(self) -> Self::Output {
+            let Init(case, out_dir) = self;
+            let mut sim = simulation_from_case::<D, K>(case, None)?;
+            let series = series_path(out_dir, case);
+            sim.initialize().map_err(blow_up_at_start(&series))?;
+            remove_old(&series)?;
+            let mut w = open_series(out_dir, case, &sim.phases)?;
+            StepOutput::<D>::write(&mut w, 0, &sim)?;
+            StepOutput::<D>::finish(w)?;
+            Ok(series)
+        }
+    }
+    with_dimension_and_kernel(case.dimension, case.kernel, Init(case, out_dir))
 }
 
 fn remove_old(series: &Path) -> Result<(), IoError> {
@@ -318,108 +367,70 @@ fn remove_old(series: &Path) -> Result<(), IoError> {
     Ok(())
 }
 
-/// Run a case (`sph-solve run`), calling `on_output` after each output step and `on_step` after
-/// every step (progress display).
+/// Run a case on one rank (what `sph-solve run` does without MPI peers), calling the
+/// callbacks after each output step and after every step.
 pub fn run(
     start: Start<'_>,
     limits: RunLimits,
-    on_output: &mut dyn FnMut(&OutputReport),
-    on_step: &mut dyn FnMut(Real, u64),
+    cb: Callbacks<'_>,
 ) -> Result<RunSummary, SolverError> {
-    let (case, series, mut solver, mut index, mut writer);
-    match start {
-        Start::Fresh { case: c, out_dir } => {
-            case = c.clone();
-            series = series_path(out_dir, &case);
-            solver = make_solver(&case, None)?;
-            solver.initialize().map_err(|blow_up| SolverError::BlowUp {
-                blow_up: Box::new(blow_up),
-                last_output: None,
-                series: series.clone(),
-            })?;
-            remove_old(&series)?;
-            writer = open_series(out_dir, &case, &solver_phases_of(&case)?)?;
-            index = 0;
-            solver.write(&mut writer, index)?;
-        }
-        Start::Restart {
-            dir,
-            from_step,
-            case: over,
-        } => {
-            series = find_series(dir)?;
-            case = match over {
-                Some(c) => c.clone(),
-                None => stored_case(&series)?,
-            };
-            solver = make_solver(&case, Some((&series, from_step)))?;
-            writer = Writer::open_series(&series, Default::default()).map_err(IoError::from)?;
-            writer
-                .remove_steps_after(from_step)
-                .map_err(IoError::from)?;
-            index = from_step;
-        }
-    }
-    let interval = case.time.output_interval;
-    let next_after = |t: Real| ((t / interval).floor() + 1.0) * interval;
-    let mut next_output = next_after(solver.time());
-    let end_time = match (limits.steps, limits.end_time) {
-        (_, Some(t)) => t,
-        (Some(_), None) => Real::INFINITY,
-        (None, None) => case.time.end_time,
+    let case = match &start {
+        Start::Fresh { case, .. } => (*case).clone(),
+        Start::Restart { dir, case, .. } => match case {
+            Some(c) => (*c).clone(),
+            None => stored_case(&find_series(dir)?)?,
+        },
     };
-    let stop_step = limits.steps.map(|n| solver.solver_step() + n);
-    let started = Instant::now();
-    let first_step = solver.solver_step();
-    let mut last_written_step = solver.solver_step();
-    let mut mark = (Instant::now(), solver.solver_step());
-    let mut outputs = Vec::new();
-    let mut last_dt = 0.0;
-    loop {
-        let done_steps = stop_step.is_some_and(|s| solver.solver_step() >= s);
-        if done_steps || solver.time() >= end_time {
-            break;
-        }
-        let info = solver.step().map_err(|blow_up| SolverError::BlowUp {
-            blow_up: Box::new(blow_up),
-            last_output: Some(index),
-            series: series.clone(),
-        })?;
-        last_dt = info.dt;
-        on_step(solver.time(), solver.solver_step());
-        let finishing =
-            stop_step.is_some_and(|s| solver.solver_step() >= s) || solver.time() >= end_time;
-        if solver.time() >= next_output || finishing {
-            index += 1;
-            solver.write(&mut writer, index)?;
-            last_written_step = solver.solver_step();
-            next_output = next_after(solver.time());
-            let elapsed = mark.0.elapsed().as_secs_f64().max(1e-9);
-            let report = OutputReport {
-                index,
-                step: solver.solver_step(),
-                time: solver.time(),
-                dt: info.dt,
-                limit: info.limit,
-                particles: solver.particle_count(),
-                max_speed: solver.max_speed(),
-                max_density_error: solver.max_density_error(),
-                rate: (solver.solver_step() - mark.1) as Real * solver.particle_count() as Real
-                    / elapsed,
-                inflow: solver.flow_counts().0,
-                outflow: solver.flow_counts().1,
+    struct Serial<'a, 'c> {
+        case: &'a Case,
+        start: Start<'a>,
+        limits: RunLimits,
+        cb: Callbacks<'c>,
+    }
+    impl Typed for Serial<'_, '_> {
+        type Output = Result<RunSummary, SolverError>;
+        fn call<const D: usize, K: Kernel<D>>(self) -> Self::Output {
+            let case = self.case;
+            let (mut sim, writer, index, series) = match self.start {
+                Start::Fresh { out_dir, .. } => {
+                    let series = series_path(out_dir, case);
+                    let mut sim = simulation_from_case::<D, K>(case, None)?;
+                    sim.initialize().map_err(blow_up_at_start(&series))?;
+                    remove_old(&series)?;
+                    let mut w = open_series(out_dir, case, &sim.phases)?;
+                    StepOutput::<D>::write(&mut w, 0, &sim)?;
+                    (sim, w, 0, series)
+                }
+                Start::Restart { dir, from_step, .. } => {
+                    let series = find_series(dir)?;
+                    let stored = read_state::<D>(&series, from_step)?;
+                    let sim = simulation_from_case::<D, K>(case, Some(stored))?;
+                    let mut w =
+                        Writer::open_series(&series, Default::default()).map_err(IoError::from)?;
+                    w.remove_steps_after(from_step).map_err(IoError::from)?;
+                    (sim, w, from_step, series)
+                }
             };
-            mark = (Instant::now(), solver.solver_step());
-            on_output(&report);
-            outputs.push(report);
+            time_loop(
+                &mut sim,
+                writer,
+                index,
+                case,
+                self.limits,
+                series,
+                true,
+                self.cb,
+            )
         }
     }
-    debug_assert!(last_written_step == solver.solver_step() || last_dt == 0.0);
-    writer.finish().map_err(IoError::from)?;
-    Ok(RunSummary {
-        series,
-        outputs,
-        steps: solver.solver_step() - first_step,
-        wall_seconds: started.elapsed().as_secs_f64(),
-    })
+    with_dimension_and_kernel(
+        case.dimension,
+        case.kernel,
+        Serial {
+            case: &case,
+            start,
+            limits,
+            cb,
+        },
+    )
 }

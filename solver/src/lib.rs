@@ -22,9 +22,10 @@
 //! [`parallel::bench::scaling`] (`sph-solve bench --mpi-scaling`).
 
 pub mod bench;
-pub mod boundaries;
 pub mod case;
 pub mod cells;
+pub mod comm;
+pub mod dispatch;
 pub mod driver;
 pub mod grid;
 pub mod halo;

@@ -14,7 +14,7 @@
 //! the buffer's wall row and blew the run up at t = 6.6e-4 s). Mass stays balanced exactly
 //! either way.
 
-use sph_solver::boundaries::Profile;
+use sph_solver::case::open_boundaries::Profile;
 use sph_solver::case::Case;
 use sph_solver::driver::simulation_from_case;
 use sph_solver::kernel::Wendland;

@@ -187,7 +187,7 @@ pub fn build_domain<const D: usize>(case: &Case) -> Result<Domain<D>, CaseError>
                     points,
                 }) => {
                     let mut v = [0.0; 3];
-                    v[*axis] = crate::boundaries::Profile::PiecewiseLinear {
+                    v[*axis] = super::open_boundaries::Profile::PiecewiseLinear {
                         axis: *profile_axis,
                         points: points.clone(),
                     }

@@ -41,6 +41,8 @@ mod domain;
 pub mod forcing;
 pub mod geometry;
 pub mod multiphase;
+pub mod open_boundaries;
+pub mod parallel;
 
 pub use domain::{build_domain, lattice_sigma, Domain};
 
@@ -316,11 +318,11 @@ pub struct Case {
     #[serde(default, rename = "wetting")]
     pub wetting: Vec<multiphase::WettingSpec>,
     #[serde(default, rename = "inlet")]
-    pub inlets: Vec<multiphase::InletSpec>,
+    pub inlets: Vec<open_boundaries::InletSpec>,
     #[serde(default, rename = "outlet")]
-    pub outlets: Vec<multiphase::OutletSpec>,
+    pub outlets: Vec<open_boundaries::OutletSpec>,
     #[serde(default)]
-    pub parallel: crate::parallel::ParallelSpec,
+    pub parallel: parallel::ParallelSpec,
     pub forcing: Option<forcing::ForcingSpec>,
     /// The file text (stored in every output file), and where it came from.
     #[serde(skip)]
@@ -585,6 +587,7 @@ impl Case {
             }
         }
         self.check_multiphase()?;
+        self.check_open_boundaries()?;
         self.check_forcing()
     }
 }

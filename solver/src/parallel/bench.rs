@@ -124,9 +124,7 @@ fn timed<const D: usize, K: Kernel<D>>(
     for _ in 0..2 {
         sim.step().map_err(blow)?;
     }
-    if let Some(ex) = &sim.par {
-        ex.comm_seconds.set(0.0);
-    }
+    sim.comm().reset_comm_seconds();
     world.barrier();
     let t0 = Instant::now();
     for _ in 0..steps {
@@ -134,7 +132,7 @@ fn timed<const D: usize, K: Kernel<D>>(
     }
     world.barrier();
     let wall = t0.elapsed().as_secs_f64();
-    let comm = sim.par.as_ref().map_or(0.0, |ex| ex.comm_seconds.get()) / wall;
+    let comm = sim.comm().comm_seconds() / wall;
     let (mut sum, mut max) = (0.0, 0.0);
     world.all_reduce_into(&comm, &mut sum, SystemOperation::sum());
     world.all_reduce_into(&comm, &mut max, SystemOperation::max());
@@ -146,10 +144,7 @@ fn timed<const D: usize, K: Kernel<D>>(
     Ok(JobFigures {
         ranks: size,
         overlap: case.parallel.overlap,
-        process_grid: sim
-            .par
-            .as_ref()
-            .map_or(vec![1; D], |ex| ex.decomp.dims.to_vec()),
+        process_grid: sim.comm().process_grid().to_vec(),
         particles: counts.iter().sum::<u64>() as usize,
         steps,
         seconds_per_step: wall_max / steps as f64,

@@ -1,26 +1,17 @@
-//! The MPI layer of the solver (DESIGN.md §4, issue 5): Cartesian domain decomposition
-//! ([`decomp`]), migration, halo and ghost refresh ([`exchange`]), parallel output pieces and
-//! their manifest ([`pieces`]) and the parallel run loop with restart on any rank count
-//! ([`run`]), and the scaling benchmark ([`bench`](mod@bench)).
+//! The MPI layer of the solver: Cartesian domain decomposition ([`decomp`]), migration, halo
+//! and ghost refresh ([`exchange`]), parallel output pieces and their manifest ([`pieces`]),
+//! the start of a run on many ranks with restart on any rank count ([`run`]), and the scaling
+//! benchmark ([`bench`](mod@bench)).
 //!
-//! A [`Simulation`] runs serially unless an [`Exchange`] is attached
-//! ([`Simulation::attach_exchange`]); the attached exchange makes its grid the search grid of
-//! the rank's sub-domain and hooks these calls into the step:
-//! 1. before the compaction: `migrate` — particles that left the sub-domain go to their
-//!    owner (and, when the imbalance exceeds `parallel.rebalance_threshold`, the cuts move);
-//!    the compaction drops the departed in the gather that sorts the rest into cell order;
-//! 2. after the compaction: `add_halo` — ghost copies from the neighbours (shifted across
-//!    split periodic axes) appended to the ghost region after the local periodic images of the
-//!    owned particles; while they fly the rank builds the pairs and density among what it has
-//!    (the interior), then the pairs touching the remote ghosts (the boundary layer,
-//!    [`crate::pairs::build_boundary_pairs`]) and their density terms are added;
-//! 3. at each ghost refresh: `update_ghosts` — σ, ρ, p, v of remote ghosts by message, then
-//!    the local images; the last refresh before the forces (`update_ghosts_overlapped`) flies
-//!    while the interior pairs add their forces;
-//! 4. in the Δt: `global_max` of the fastest speed, so every rank takes the same Δt;
-//! 5. with surface tension, between the normal and the curvature pass: `refresh_normals` —
-//!    the unit interface normals of the remote ghosts (the curvature of a particle near a cut
-//!    is the divergence of its neighbours' normals).
+//! [`Exchange`] is the MPI implementation of [`crate::comm::Communicator`], the seam through
+//! which a [`crate::sim::Simulation`] talks to the other ranks (the order of the calls in a
+//! step is in [`crate::comm`]). Attached to a simulation
+//! ([`crate::sim::Simulation::attach_communicator`]) it makes the search grid that of the
+//! rank's sub-domain. Migration drops the departed in the compaction's gather; the halo's
+//! ghosts are shifted across split periodic axes and appended after the local periodic images;
+//! while they fly the rank builds the pairs and density among what it has, then the pairs
+//! touching the remote ghosts ([`crate::pairs::build_boundary_pairs`]); the curvature of a
+//! particle near a cut needs its neighbours' normals, hence the normal refresh.
 //!
 //! Periodic axes that are not split keep the serial local images (`halo.rs`). A rank that fails
 //! stops the job with `MPI_Abort` after printing its message (`sph-solve`'s `main`), so a
@@ -34,21 +25,19 @@ pub mod decomp;
 pub mod exchange;
 pub mod pieces;
 pub mod run;
-pub mod spec;
 
 pub use decomp::{choose_process_grid, Decomposition};
-pub use spec::{OutputSplit, ParallelSpec};
 
+use crate::case::parallel::ParallelSpec;
 use crate::cells::CellList;
+use crate::comm::{Communicator, HaloInterior, Reduce};
 use crate::grid::Grid;
-use crate::kernel::Kernel;
-use crate::math::Real;
+use crate::math::{Real, Vector};
 use crate::particles::{Particles, WALL_PHASE};
-use crate::sim::Simulation;
 use exchange::Buffers;
 use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
-use mpi::traits::*;
+use mpi::traits::{Communicator as _, *};
 use std::cell::Cell;
 
 /// A decomposition that cannot be used.
@@ -72,9 +61,9 @@ pub struct Exchange<const D: usize> {
     buffers: Buffers,
     hist: [Vec<u64>; D],
     /// Seconds spent in MPI calls of the step (messages and the waiting they include).
-    pub comm_seconds: Cell<f64>,
+    comm_seconds: Cell<f64>,
     /// Re-balancing log lines not yet printed.
-    pub events: Vec<String>,
+    events: Vec<String>,
     /// Whether any rank holds wall particles (otherwise the refresh after the wall pass has
     /// nothing to send).
     walls_anywhere: bool,
@@ -198,162 +187,167 @@ impl<const D: usize> Exchange<D> {
         self.world.all_gather_into(&(n as u64), &mut all[..]);
         all
     }
+}
 
-    /// Sum over ranks (a collective call).
-    pub fn sum(&self, v: Real) -> Real {
+impl<const D: usize> Reduce for Exchange<D> {
+    fn sum_in_place(&self, values: &mut [Real]) {
+        let t0 = std::time::Instant::now();
+        let local = values.to_vec();
+        self.world
+            .all_reduce_into(&local[..], values, SystemOperation::sum());
+        self.add_time(t0.elapsed().as_secs_f64());
+    }
+
+    fn sum_counts_in_place(&self, values: &mut [u64]) {
+        let t0 = std::time::Instant::now();
+        let local = values.to_vec();
+        self.world
+            .all_reduce_into(&local[..], values, SystemOperation::sum());
+        self.add_time(t0.elapsed().as_secs_f64());
+    }
+
+    fn max(&self, v: Real) -> Real {
+        let t0 = std::time::Instant::now();
         let mut out = 0.0;
         self.world
-            .all_reduce_into(&v, &mut out, SystemOperation::sum());
+            .all_reduce_into(&v, &mut out, SystemOperation::max());
+        self.add_time(t0.elapsed().as_secs_f64());
         out
     }
 }
 
-impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
-    /// Run this simulation as one rank of `exchange`: the grid becomes the search grid of the
-    /// rank's sub-domain; particles move to their owners at the next force update.
-    pub fn attach_exchange(&mut self, exchange: Exchange<D>) {
-        self.grid = exchange.local_grid();
-        self.par = Some(exchange);
+impl<const D: usize> Communicator<D> for Exchange<D> {
+    fn is_parallel(&self) -> bool {
+        true
     }
-}
 
-/// Hook 1: migration (and re-balancing) before the compaction.
-pub(crate) fn migrate<const D: usize>(
-    par: &mut Option<Exchange<D>>,
-    parts: &mut Particles<D>,
-    grid: &mut Grid<D>,
-    step: u64,
-) {
-    let Some(ex) = par else {
-        return;
-    };
-    let s = exchange::migrate(&ex.world, &ex.decomp, ex.rank, parts, &mut ex.buffers);
-    ex.add_time(s);
-    if step < ex.last_rebalance + ex.interval {
-        return;
+    /// Migration, and re-balancing when the imbalance exceeds the threshold.
+    fn migrate(&mut self, parts: &mut Particles<D>, grid: &mut Grid<D>, step: u64) {
+        let s = exchange::migrate(
+            &self.world,
+            &self.decomp,
+            self.rank,
+            parts,
+            &mut self.buffers,
+        );
+        self.add_time(s);
+        if step < self.last_rebalance + self.interval {
+            return;
+        }
+        let leaving = self.buffers.dropped.iter().filter(|&&d| d).count();
+        let t0 = std::time::Instant::now();
+        let before = Decomposition::<D>::imbalance(&self.counts(parts.n_real - leaving));
+        self.add_time(t0.elapsed().as_secs_f64());
+        if before <= self.threshold {
+            return;
+        }
+        self.last_rebalance = step;
+        exchange::remove_dropped(parts, &mut self.buffers);
+        let new = self.balanced(parts);
+        if new == self.decomp {
+            return;
+        }
+        self.decomp = new;
+        let s = exchange::migrate(
+            &self.world,
+            &self.decomp,
+            self.rank,
+            parts,
+            &mut self.buffers,
+        );
+        self.add_time(s);
+        *grid = self.local_grid();
+        let leaving = self.buffers.dropped.iter().filter(|&&d| d).count();
+        let t0 = std::time::Instant::now();
+        let after = Decomposition::<D>::imbalance(&self.counts(parts.n_real - leaving));
+        self.add_time(t0.elapsed().as_secs_f64());
+        self.events.push(format!(
+            "step {step}: re-balanced, particle imbalance (max/mean - 1) {:.1}% -> {:.1}%, cuts {:?}",
+            100.0 * before,
+            100.0 * after,
+            self.decomp.cuts
+        ));
     }
-    let leaving = ex.buffers.dropped.iter().filter(|&&d| d).count();
-    let t0 = std::time::Instant::now();
-    let before = Decomposition::<D>::imbalance(&ex.counts(parts.n_real - leaving));
-    ex.add_time(t0.elapsed().as_secs_f64());
-    if before <= ex.threshold {
-        return;
+
+    fn dropped(&self) -> &[bool] {
+        &self.buffers.dropped
     }
-    ex.last_rebalance = step;
-    exchange::remove_dropped(parts, &mut ex.buffers);
-    let new = ex.balanced(parts);
-    if new == ex.decomp {
-        return;
+
+    /// The remote ghosts by [`exchange::halo`].
+    fn add_halo(
+        &mut self,
+        parts: &mut Particles<D>,
+        grid: &Grid<D>,
+        cells: &mut CellList,
+        interior: &mut HaloInterior<'_, D>,
+    ) {
+        let ((), s) = exchange::halo(
+            &self.world,
+            &self.decomp,
+            self.rank,
+            &self.domain.domain.length,
+            &self.domain.domain.periodic,
+            self.cutoff,
+            parts,
+            grid,
+            cells,
+            &mut self.buffers,
+            self.overlap,
+            |p, c| interior(p, c),
+        );
+        self.add_time(s);
     }
-    ex.decomp = new;
-    let s = exchange::migrate(&ex.world, &ex.decomp, ex.rank, parts, &mut ex.buffers);
-    ex.add_time(s);
-    *grid = ex.local_grid();
-    let leaving = ex.buffers.dropped.iter().filter(|&&d| d).count();
-    let t0 = std::time::Instant::now();
-    let after = Decomposition::<D>::imbalance(&ex.counts(parts.n_real - leaving));
-    ex.add_time(t0.elapsed().as_secs_f64());
-    ex.events.push(format!(
-        "step {step}: re-balanced, particle imbalance (max/mean - 1) {:.1}% -> {:.1}%, cuts {:?}",
-        100.0 * before,
-        100.0 * after,
-        ex.decomp.cuts
-    ));
-}
 
-/// The owned particles the compaction drops (migrated away); empty in a serial run.
-pub(crate) fn dropped<const D: usize>(par: &Option<Exchange<D>>) -> &[bool] {
-    par.as_ref().map_or(&[], |ex| &ex.buffers.dropped)
-}
-
-/// Hook 2: remote ghosts after the compaction, appended after the particles the rank has;
-/// `interior` runs while the messages fly ([`exchange::halo`]). Serially it just runs.
-pub(crate) fn add_halo<const D: usize, R>(
-    par: &mut Option<Exchange<D>>,
-    parts: &mut Particles<D>,
-    grid: &Grid<D>,
-    cells: &mut CellList,
-    interior: impl FnOnce(&mut Particles<D>, &mut CellList) -> R,
-) -> R {
-    let Some(ex) = par else {
-        return interior(parts, cells);
-    };
-    let (r, s) = exchange::halo(
-        &ex.world,
-        &ex.decomp,
-        ex.rank,
-        &ex.domain.domain.length,
-        &ex.domain.domain.periodic,
-        ex.cutoff,
-        parts,
-        grid,
-        cells,
-        &mut ex.buffers,
-        ex.overlap,
-        interior,
-    );
-    ex.add_time(s);
-    r
-}
-
-/// The index of the first remote ghost of this step (the particle count in a serial run).
-pub(crate) fn halo_start<const D: usize>(par: &Option<Exchange<D>>, parts: &Particles<D>) -> usize {
-    par.as_ref().map_or(parts.len(), |ex| ex.buffers.halo_base)
-}
-
-/// Hook 3: refresh of the ghosts' σ, ρ, p, v before the wall pass (remote by message when
-/// some rank has walls, then the local images); without walls anywhere the refresh of
-/// [`update_ghosts_overlapped`] is the only one a step needs.
-pub(crate) fn update_ghosts<const D: usize>(
-    par: &mut Option<Exchange<D>>,
-    parts: &mut Particles<D>,
-) {
-    if let Some(ex) = par.as_mut().filter(|ex| ex.walls_anywhere) {
-        let s = exchange::refresh(&ex.world, parts, &mut ex.buffers);
-        ex.add_time(s);
+    fn halo_start(&self, _: &Particles<D>) -> usize {
+        self.buffers.halo_base
     }
-    parts.update_ghosts();
-}
 
-/// Hook 3b: the last refresh of σ, ρ, p, v before the forces, with `interior` (the forces of
-/// the pairs among the particles the rank had before the halo) running while it flies
-/// ([`exchange::refresh_overlapped`]); serially: the local images, then `interior`.
-pub(crate) fn update_ghosts_overlapped<const D: usize>(
-    par: &mut Option<Exchange<D>>,
-    parts: &mut Particles<D>,
-    interior: impl FnOnce(&mut Particles<D>),
-) {
-    let Some(ex) = par else {
+    /// Remote ghosts by message when some rank has walls (otherwise the refresh of
+    /// [`Communicator::update_ghosts_overlapped`] is the only one a step needs), then the local
+    /// images.
+    fn update_ghosts(&mut self, parts: &mut Particles<D>) {
+        if self.walls_anywhere {
+            let s = exchange::refresh(&self.world, parts, &mut self.buffers);
+            self.add_time(s);
+        }
         parts.update_ghosts();
-        interior(parts);
-        return;
-    };
-    let s = exchange::refresh_overlapped(&ex.world, parts, &mut ex.buffers, ex.overlap, interior);
-    ex.add_time(s);
-}
+    }
 
-/// Hook 4: the maximum over all ranks.
-pub(crate) fn global_max<const D: usize>(par: &Option<Exchange<D>>, v: Real) -> Real {
-    let Some(ex) = par else {
-        return v;
-    };
-    let t0 = std::time::Instant::now();
-    let mut out = 0.0;
-    ex.world
-        .all_reduce_into(&v, &mut out, SystemOperation::max());
-    ex.add_time(t0.elapsed().as_secs_f64());
-    out
-}
+    /// [`exchange::refresh_overlapped`].
+    fn update_ghosts_overlapped(
+        &mut self,
+        parts: &mut Particles<D>,
+        interior: &mut dyn FnMut(&mut Particles<D>),
+    ) {
+        let s = exchange::refresh_overlapped(
+            &self.world,
+            parts,
+            &mut self.buffers,
+            self.overlap,
+            interior,
+        );
+        self.add_time(s);
+    }
 
-/// Hook 5 (surface tension): the interface normals of the remote ghosts from their owners,
-/// between the normal and the curvature pass.
-pub(crate) fn refresh_normals<const D: usize>(
-    par: &mut Option<Exchange<D>>,
-    normals: &mut [crate::math::Vector<D>],
-) {
-    if let Some(ex) = par {
-        let s = exchange::refresh_vectors(&ex.world, normals, &mut ex.buffers);
-        ex.add_time(s);
+    fn refresh_normals(&mut self, normals: &mut [Vector<D>]) {
+        let s = exchange::refresh_vectors(&self.world, normals, &mut self.buffers);
+        self.add_time(s);
+    }
+
+    fn take_events(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.events)
+    }
+
+    fn process_grid(&self) -> [usize; D] {
+        self.decomp.dims
+    }
+
+    fn comm_seconds(&self) -> f64 {
+        self.comm_seconds.get()
+    }
+
+    fn reset_comm_seconds(&self) {
+        self.comm_seconds.set(0.0);
     }
 }
 

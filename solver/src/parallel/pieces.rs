@@ -8,7 +8,7 @@
 //! concatenate in rank order, so per-rank and per-node output merge to the same file). A
 //! single piece is named like a serial run's series (`<case>.h5part`).
 
-use super::spec::OutputSplit;
+use crate::case::parallel::OutputSplit;
 use crate::case::Case;
 use crate::io::fields::{real_fields, ID_FIELD, PHASE_FIELD};
 use crate::io::output::{open_series_at, write_step};

@@ -7,7 +7,8 @@
 //!    ([`pieces::read_share`]), so the rank count of the stored run does not matter;
 //! 2. computes the same balanced decomposition from those shares, attaches its [`Exchange`],
 //!    and the first force update moves every particle to its owner;
-//! 3. runs the serial time loop, whose hooks exchange halos, ghost fields and Δt;
+//! 3. runs the time loop of every run ([`crate::driver::time_loop`]); the exchange, as the
+//!    simulation's [`crate::comm::Communicator`], trades halos, ghost fields and Δt;
 //! 4. writes its piece (or sends to its node's writer) at each output step.
 //!
 //! Restarting in place continues the pieces and needs the same rank count and split; restarting
@@ -15,18 +16,20 @@
 
 use super::pieces::{self, PieceWriter};
 use super::Exchange;
-use crate::boundaries::FlowTotals;
-use crate::case::{Case, KernelChoice};
-use crate::driver::{simulation_from_case, OutputReport, RunLimits, RunSummary, SolverError};
+use crate::case::Case;
+use crate::dispatch::{with_dimension_and_kernel, Typed};
+pub use crate::driver::Callbacks;
+use crate::driver::{
+    simulation_from_case, time_loop, RunLimits, RunSummary, SolverError, StepOutput,
+};
 use crate::io::restart::{stored_case, StoredState};
 use crate::io::IoError;
-use crate::kernel::{Kernel, Quintic, Wendland};
-use crate::math::Real;
+use crate::kernel::Kernel;
+use crate::physics::open_boundaries::FlowTotals;
 use crate::sim::Simulation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 /// Where a run starts.
 pub enum Start<'a> {
@@ -58,13 +61,6 @@ impl From<IoError> for ParallelError {
     }
 }
 
-/// Callbacks of a run (called on rank 0 only).
-pub struct Callbacks<'a> {
-    pub on_output: &'a mut dyn FnMut(&OutputReport),
-    pub on_step: &'a mut dyn FnMut(Real, u64),
-    pub on_log: &'a mut dyn FnMut(&str),
-}
-
 /// Run on the ranks of `world` (a collective call).
 pub fn run(
     world: &SimpleCommunicator,
@@ -92,7 +88,7 @@ pub fn run(
                 case,
             },
         };
-        return Ok(crate::driver::run(s, limits, cb.on_output, cb.on_step)?);
+        return Ok(crate::driver::run(s, limits, cb)?);
     }
     let case = match &start {
         Start::Fresh { case, .. } => (*case).clone(),
@@ -104,12 +100,27 @@ pub fn run(
             }
         },
     };
-    match (case.dimension, case.kernel) {
-        (2, KernelChoice::Wendland) => run_typed::<2, Wendland>(world, &case, start, limits, cb),
-        (2, KernelChoice::Quintic) => run_typed::<2, Quintic>(world, &case, start, limits, cb),
-        (_, KernelChoice::Wendland) => run_typed::<3, Wendland>(world, &case, start, limits, cb),
-        (_, KernelChoice::Quintic) => run_typed::<3, Quintic>(world, &case, start, limits, cb),
+    struct Parallel<'a, 'c> {
+        world: &'a SimpleCommunicator,
+        case: &'a Case,
+        start: Start<'a>,
+        limits: RunLimits,
+        cb: Callbacks<'c>,
     }
+    impl Typed for Parallel<'_, '_> {
+        type Output = Result<RunSummary, ParallelError>;
+        fn call<const D: usize, K: Kernel<D>>(self) -> Self::Output {
+            run_typed::<D, K>(self.world, self.case, self.start, self.limits, self.cb)
+        }
+    }
+    let work = Parallel {
+        world,
+        case: &case,
+        start,
+        limits,
+        cb,
+    };
+    with_dimension_and_kernel(case.dimension, case.kernel, work)
 }
 
 /// This rank's share of the initial lattice or of a stored step, as a simulation with an
@@ -146,7 +157,8 @@ pub fn distributed_simulation<const D: usize, K: Kernel<D>>(
         &sim.parts,
         sim.step,
     )?;
-    sim.attach_exchange(ex);
+    let grid = ex.local_grid();
+    sim.attach_communicator(Box::new(ex), grid);
     Ok(sim)
 }
 
@@ -169,41 +181,34 @@ fn keep_rows<const D: usize>(
     p.ghost_source.clear();
 }
 
-/// Global figures of the state for the log line.
-struct Global {
-    particles: usize,
-    max_speed: Real,
-    max_density_error: Real,
+/// The output of a parallel run: every rank's piece of each step.
+struct Pieces<'a> {
+    world: &'a SimpleCommunicator,
+    writer: PieceWriter,
 }
 
-fn global<const D: usize, K: Kernel<D>>(sim: &Simulation<D, K>) -> Global {
-    let ex = sim.par.as_ref().expect("a parallel run has an exchange");
-    Global {
-        particles: ex.sum(sim.parts.n_real as Real) as usize,
-        max_speed: super::global_max(&sim.par, sim.max_speed()),
-        max_density_error: super::global_max(&sim.par, sim.max_density_error()),
+impl<const D: usize> StepOutput<D> for Pieces<'_> {
+    fn write<K: Kernel<D>>(
+        &mut self,
+        index: u64,
+        sim: &Simulation<D, K>,
+    ) -> Result<FlowTotals, IoError> {
+        let flow = sim.boundaries.totals(sim.reduce());
+        self.writer.write(
+            self.world,
+            index,
+            sim.time,
+            sim.step,
+            &sim.parts,
+            &sim.phases,
+            &flow.attributes(),
+        )?;
+        Ok(flow)
     }
-}
 
-/// Write the current state of `sim` as output step `index` (a collective call); returns the
-/// inflow/outflow totals it stored.
-fn write_step<const D: usize, K: Kernel<D>>(
-    world: &SimpleCommunicator,
-    writer: &mut PieceWriter,
-    index: u64,
-    sim: &Simulation<D, K>,
-) -> Result<FlowTotals, IoError> {
-    let flow = sim.boundaries.totals(sim.par.as_ref().map(|ex| ex.world()));
-    writer.write(
-        world,
-        index,
-        sim.time,
-        sim.step,
-        &sim.parts,
-        &sim.phases,
-        &flow.attributes(),
-    )?;
-    Ok(flow)
+    fn finish(self) -> Result<(), IoError> {
+        self.writer.finish(self.world)
+    }
 }
 
 fn run_typed<const D: usize, K: Kernel<D>>(
@@ -213,8 +218,7 @@ fn run_typed<const D: usize, K: Kernel<D>>(
     limits: RunLimits,
     cb: Callbacks<'_>,
 ) -> Result<RunSummary, ParallelError> {
-    let root = world.rank() == 0;
-    let (mut sim, mut writer, mut index, out_dir) = match start {
+    let (mut sim, writer, index, out_dir) = match start {
         Start::Fresh { out_dir, .. } => {
             let mut sim = distributed_simulation::<D, K>(world, case, None)?;
             let series = pieces::manifest_path(out_dir, &case.name);
@@ -223,9 +227,10 @@ fn run_typed<const D: usize, K: Kernel<D>>(
                 last_output: None,
                 series,
             })?;
-            let mut w = PieceWriter::open(world, out_dir, case, &sim.phases, true, 0)?;
-            write_step(world, &mut w, 0, &sim)?;
-            (sim, w, 0, out_dir.to_path_buf())
+            let writer = PieceWriter::open(world, out_dir, case, &sim.phases, true, 0)?;
+            let mut out = Pieces { world, writer };
+            out.write(0, &sim)?;
+            (sim, out, 0, out_dir.to_path_buf())
         }
         Start::Restart {
             dir,
@@ -264,78 +269,17 @@ fn run_typed<const D: usize, K: Kernel<D>>(
             // like a fresh run's: ParaView's H5Part reader reads steps 0..N only and refused a
             // series whose first step was the restart index.
             let first = if fresh { 0 } else { from_step };
-            let mut w = PieceWriter::open(world, target, case, &sim.phases, fresh, first)?;
+            let writer = PieceWriter::open(world, target, case, &sim.phases, fresh, first)?;
+            let mut out = Pieces { world, writer };
             if fresh {
-                write_step(world, &mut w, 0, &sim)?;
+                out.write(0, &sim)?;
             }
-            (sim, w, first, target.to_path_buf())
+            (sim, out, first, target.to_path_buf())
         }
     };
     let series = pieces::manifest_path(&out_dir, &case.name);
-    let interval = case.time.output_interval;
-    let next_after = |t: Real| ((t / interval).floor() + 1.0) * interval;
-    let mut next_output = next_after(sim.time);
-    let end_time = match (limits.steps, limits.end_time) {
-        (_, Some(t)) => t,
-        (Some(_), None) => Real::INFINITY,
-        (None, None) => case.time.end_time,
-    };
-    let stop_step = limits.steps.map(|n| sim.step + n);
-    let started = Instant::now();
-    let first_step = sim.step;
-    let mut mark = (Instant::now(), sim.step);
-    let mut outputs = Vec::new();
-    loop {
-        if stop_step.is_some_and(|s| sim.step >= s) || sim.time >= end_time {
-            break;
-        }
-        let info = sim.step().map_err(|b| SolverError::BlowUp {
-            blow_up: Box::new(b),
-            last_output: Some(index),
-            series: series.clone(),
-        })?;
-        if let Some(ex) = sim.par.as_mut() {
-            for e in ex.events.drain(..) {
-                if root {
-                    (cb.on_log)(&e);
-                }
-            }
-        }
-        if root {
-            (cb.on_step)(sim.time, sim.step);
-        }
-        let finishing = stop_step.is_some_and(|s| sim.step >= s) || sim.time >= end_time;
-        if sim.time >= next_output || finishing {
-            index += 1;
-            let flow = write_step(world, &mut writer, index, &sim)?;
-            next_output = next_after(sim.time);
-            let g = global(&sim);
-            let elapsed = mark.0.elapsed().as_secs_f64().max(1e-9);
-            let report = OutputReport {
-                index,
-                step: sim.step,
-                time: sim.time,
-                dt: info.dt,
-                limit: info.limit,
-                particles: g.particles,
-                max_speed: g.max_speed,
-                max_density_error: g.max_density_error,
-                rate: (sim.step - mark.1) as Real * g.particles as Real / elapsed,
-                inflow: flow.inflow_count,
-                outflow: flow.outflow_count,
-            };
-            mark = (Instant::now(), sim.step);
-            if root {
-                (cb.on_output)(&report);
-            }
-            outputs.push(report);
-        }
-    }
-    writer.finish(world)?;
-    Ok(RunSummary {
-        series,
-        outputs,
-        steps: sim.step - first_step,
-        wall_seconds: started.elapsed().as_secs_f64(),
-    })
+    let root = world.rank() == 0;
+    Ok(time_loop(
+        &mut sim, writer, index, case, limits, series, root, cb,
+    )?)
 }

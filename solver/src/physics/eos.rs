@@ -55,3 +55,29 @@ impl Tait {
 pub fn tait_table(phases: &PhaseTable) -> Vec<Tait> {
     phases.phases.iter().map(Tait::new).collect()
 }
+
+/// The density and pressure stage of a step: ρ = m σ and p = p(ρ) (floored at `min_pressure`
+/// where the case sets one) of the particles `is_owned_fluid` picks among `0..rho.len()`.
+pub fn density_and_pressure(
+    tait: &[Tait],
+    background: Real,
+    min_pressure: Option<Real>,
+    is_owned_fluid: impl Fn(usize) -> bool,
+    phase: &[u8],
+    mass: &[Real],
+    sigma: &[Real],
+    rho: &mut [Real],
+    p: &mut [Real],
+) {
+    for i in 0..rho.len() {
+        if is_owned_fluid(i) {
+            let r = mass[i] * sigma[i];
+            let mut pi = tait[phase[i] as usize].pressure(r, background);
+            if let Some(m) = min_pressure {
+                pi = pi.max(m);
+            }
+            rho[i] = r;
+            p[i] = pi;
+        }
+    }
+}

@@ -248,3 +248,31 @@ pub fn pair_force_parts<const D: usize, K: Kernel<D>>(
         std::array::from_fn(|d| vt * vij[d]),
     )
 }
+
+/// The closing stage of the momentum equation: the summed pair forces in `acc` become
+/// accelerations a = F/m + g for the particles `is_owned_fluid` picks, zero for every other
+/// slot (walls, ghosts). Returns the first owned fluid particle whose acceleration is not
+/// finite (the blow-up guard's culprit).
+pub fn accelerations<const D: usize>(
+    is_owned_fluid: impl Fn(usize) -> bool,
+    n_real: usize,
+    mass: &[Real],
+    g: &Vector<D>,
+    acc: &mut [Vector<D>],
+) -> Option<usize> {
+    let mut bad = None;
+    for (i, a) in acc.iter_mut().enumerate() {
+        if i < n_real && is_owned_fluid(i) {
+            let inv_m = 1.0 / mass[i];
+            for d in 0..D {
+                a[d] = a[d] * inv_m + g[d];
+            }
+            if bad.is_none() && !a.iter().all(|c| c.is_finite()) {
+                bad = Some(i);
+            }
+        } else {
+            *a = [0.0; D];
+        }
+    }
+    bad
+}

@@ -46,10 +46,8 @@
 //!   b_frame + M_d b_driven, integrated with the same half-kicks as the particles), so a test
 //!   can check that the total momentum changes by exactly that.
 
+use crate::comm::Reduce;
 use crate::math::{Real, Vector};
-use mpi::collective::SystemOperation;
-use mpi::topology::SimpleCommunicator;
-use mpi::traits::*;
 
 /// The forcing of a case (see the module doc).
 #[derive(Clone, Debug)]
@@ -140,7 +138,7 @@ impl<const D: usize> Forcing<D> {
 
     /// Add the forcing to the accelerations `acc` (per unit mass) of the owned fluid particles
     /// (`is_fluid(i)` for i < `vel.len()`), for a step of size `dt` (0: a fresh start, no
-    /// relaxation). `world` is the communicator of a parallel run (a collective call then).
+    /// relaxation). A collective call: the phase sums are taken over the ranks of the run.
     pub fn apply(
         &mut self,
         dt: Real,
@@ -149,7 +147,7 @@ impl<const D: usize> Forcing<D> {
         vel: &[Vector<D>],
         acc: &mut [Vector<D>],
         is_fluid: impl Fn(usize) -> bool,
-        world: Option<&SimpleCommunicator>,
+        reduce: &dyn Reduce,
     ) {
         let zero = Sums {
             mass: 0.0,
@@ -174,28 +172,26 @@ impl<const D: usize> Forcing<D> {
                 }
             }
         }
-        if let Some(w) = world {
-            let mut local = Vec::with_capacity(4 * D + 3);
-            for s in [&driven, &reference] {
-                local.push(s.mass);
-                local.extend_from_slice(&s.momentum);
-                local.extend_from_slice(&s.force);
-            }
-            local.push(fluid_mass);
-            let mut global = vec![0.0; local.len()];
-            w.all_reduce_into(&local[..], &mut global[..], SystemOperation::sum());
-            let mut it = global.into_iter();
-            for s in [&mut driven, &mut reference] {
-                s.mass = it.next().unwrap_or(0.0);
-                for d in 0..D {
-                    s.momentum[d] = it.next().unwrap_or(0.0);
-                }
-                for d in 0..D {
-                    s.force[d] = it.next().unwrap_or(0.0);
-                }
-            }
-            fluid_mass = it.next().unwrap_or(0.0);
+        // Both phases' mass, momentum and force, then the fluid mass (4D + 3 ≤ 15 values).
+        let mut sums = [0.0; 15];
+        let sums = &mut sums[..4 * D + 3];
+        let mut k = 0;
+        for s in [&driven, &reference] {
+            sums[k] = s.mass;
+            sums[k + 1..k + 1 + D].copy_from_slice(&s.momentum);
+            sums[k + 1 + D..k + 1 + 2 * D].copy_from_slice(&s.force);
+            k += 2 * D + 1;
         }
+        sums[k] = fluid_mass;
+        reduce.sum_in_place(sums);
+        let mut k = 0;
+        for s in [&mut driven, &mut reference] {
+            s.mass = sums[k];
+            s.momentum.copy_from_slice(&sums[k + 1..k + 1 + D]);
+            s.force.copy_from_slice(&sums[k + 1 + D..k + 1 + 2 * D]);
+            k += 2 * D + 1;
+        }
+        fluid_mass = sums[k];
         let (vd, ad) = (driven.mean_velocity(), driven.mean_acceleration());
         let (vr, ar) = (reference.mean_velocity(), reference.mean_acceleration());
         self.last = Means {
@@ -247,7 +243,15 @@ mod tests {
         let mut acc = [[0.5, 1.0], [-2.0, 0.3], [0.2, -0.1], [0.4, 0.0]];
         let mut f = Forcing::new(0, Some(1), [1.0, 0.0], true, 10.0);
         let dt = 0.01;
-        f.apply(dt, &phase, &mass, &vel, &mut acc, |_| true, None);
+        f.apply(
+            dt,
+            &phase,
+            &mass,
+            &vel,
+            &mut acc,
+            |_| true,
+            &crate::comm::Serial,
+        );
         let mean = |sel: u8, v: &[[Real; 2]]| -> [Real; 2] {
             let m: Real = (0..4).filter(|&i| phase[i] == sel).map(|i| mass[i]).sum();
             std::array::from_fn(|d| {

@@ -8,6 +8,7 @@ pub mod density;
 pub mod eos;
 pub mod forces;
 pub mod forcing;
+pub mod open_boundaries;
 pub mod shifting;
 pub mod surface_tension;
 pub mod timestep;

@@ -24,8 +24,8 @@ pub use diagnose::BlowUp;
 pub use terms::ForceTerms;
 pub use timers::{Phase as TimerPhase, Timers};
 
-use crate::boundaries::PermeableBoundaries;
 use crate::cells::{CellList, Compactor};
+use crate::comm::{Communicator, Reduce, Serial};
 use crate::grid::Grid;
 use crate::halo::{add_periodic_ghosts, add_periodic_ghosts_from};
 use crate::kernel::Kernel;
@@ -35,9 +35,12 @@ use crate::pairs::{
     PairOrder, PairScratch, Stencils, FLUID, OWNED_FLUID, OWNED_WALL,
 };
 use crate::particles::{Particles, PhaseTable};
-use crate::physics::eos::{tait_table, Tait};
-use crate::physics::forces::{add_pair_forces, pair_forces, pair_viscosity_table, ForceFactors};
+use crate::physics::eos::{density_and_pressure, tait_table, Tait};
+use crate::physics::forces::{
+    accelerations, add_pair_forces, pair_forces, pair_viscosity_table, ForceFactors,
+};
 use crate::physics::forcing::Forcing;
+use crate::physics::open_boundaries::PermeableBoundaries;
 use crate::physics::shifting::{consistency_sums, shift};
 use crate::physics::surface_tension::SurfaceTension;
 use crate::physics::timestep::{time_step, Limit, TimeStepFactors};
@@ -125,8 +128,9 @@ pub struct Simulation<const D: usize, K: Kernel<D>> {
     eta_pair: Vec<Real>,
     stencils: Stencils<D>,
     ws: Workspace<D>,
-    /// The MPI exchange when this is one rank of a parallel run ([`crate::parallel`]).
-    pub(crate) par: Option<crate::parallel::Exchange<D>>,
+    /// The other ranks of the run ([`crate::comm`]): [`Serial`] unless a parallel run attached
+    /// its exchange ([`Simulation::attach_communicator`]).
+    comm: Box<dyn Communicator<D>>,
 }
 
 impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
@@ -165,7 +169,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             eta_pair,
             stencils: Stencils::default(),
             ws: Workspace::default(),
-            par: None,
+            comm: Box::new(Serial),
         }
     }
 
@@ -209,7 +213,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             &self.integration.factors,
             self.kernel.h(),
             &self.phases,
-            crate::parallel::global_max(&self.par, self.max_speed()),
+            self.comm.max(self.max_speed()),
             norm(&self.physics.body_acceleration),
             self.surface.dt_coefficient(),
         )
@@ -269,23 +273,11 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         Ok(StepInfo { dt, limit })
     }
 
-    /// Steps 3–4 of the module doc: neighbours, density, pressure, walls, accelerations, and
-    /// the shifting of a step of size `dt` (none for `dt = 0`).
+    /// Steps 3–4 of the module doc, as its stages in order: neighbours, density, pressure,
+    /// walls, accelerations, and the shifting of a step of size `dt` (none for `dt = 0`).
     fn update_forces(&mut self, dt: Real) -> Result<(), BlowUp> {
-        let ws = &mut self.ws;
-        let parts = &mut self.parts;
-        let t0 = self.timers.start();
-        crate::parallel::migrate(&mut self.par, parts, &mut self.grid, self.step);
-        ws.compactor.compact_dropping(
-            parts,
-            &self.grid,
-            self.switches.sorted,
-            &mut ws.cells,
-            crate::parallel::dropped(&self.par),
-        );
-        self.timers.stop(TimerPhase::Compact, t0);
-
-        if self.par.is_some()
+        self.migrate_and_compact();
+        if self.comm.is_parallel()
             && self.switches.pairs == PairOrder::CubeCentred
             && self.switches.symmetric
         {
@@ -293,41 +285,86 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         } else {
             self.neighbours_whole();
         }
+        self.density_and_pressure(dt);
+        self.wall_boundary();
+        self.pair_forces();
+        if self.surface.is_active() {
+            let t0 = self.timers.start();
+            surface_forces(
+                &mut self.surface,
+                &self.kernel,
+                &self.ws.pairs,
+                &mut self.parts,
+                self.physics.gradient_scale,
+                self.comm.as_mut(),
+            );
+            self.timers.stop(TimerPhase::SurfaceTension, t0);
+        }
+        self.accelerations(dt)?;
+        if self.physics.shifting.coefficient > 0.0 && dt > 0.0 {
+            let t0 = self.timers.start();
+            self.shift_particles(dt);
+            self.timers.stop(TimerPhase::Shifting, t0);
+        }
+        Ok(())
+    }
+
+    /// Migration (MPI), then the compaction of the owned particles into cell order.
+    fn migrate_and_compact(&mut self) {
+        let t0 = self.timers.start();
+        let parts = &mut self.parts;
+        self.comm.migrate(parts, &mut self.grid, self.step);
+        self.ws.compactor.compact_dropping(
+            parts,
+            &self.grid,
+            self.switches.sorted,
+            &mut self.ws.cells,
+            self.comm.dropped(),
+        );
+        self.timers.stop(TimerPhase::Compact, t0);
+    }
+
+    /// ρ = mσ and the equation of state; the inlet and outlet buffers' pressure and velocity
+    /// (not at the initial force update, `dt = 0`, so a restart continues unchanged); the
+    /// ghost refresh the wall pass reads.
+    fn density_and_pressure(&mut self, dt: Real) {
         let ws = &mut self.ws;
         let parts = &mut self.parts;
         ws.walls.clear();
         ws.walls
             .extend((0..parts.n_real as u32).filter(|&i| ws.flags[i as usize] & OWNED_WALL != 0));
-
         let t0 = self.timers.start();
-        let pb = self.physics.background_pressure;
-        for i in 0..parts.n_real {
-            if ws.flags[i] & OWNED_FLUID != 0 {
-                let ph = parts.phase[i] as usize;
-                let rho = parts.mass[i] * parts.sigma[i];
-                let mut p = self.tait[ph].pressure(rho, pb);
-                if let Some(m) = self.physics.min_pressure {
-                    p = p.max(m);
-                }
-                parts.rho[i] = rho;
-                parts.p[i] = p;
-            }
-        }
+        let flags = &ws.flags;
+        let n = parts.n_real;
+        density_and_pressure(
+            &self.tait,
+            self.physics.background_pressure,
+            self.physics.min_pressure,
+            |i| flags[i] & OWNED_FLUID != 0,
+            &parts.phase,
+            &parts.mass,
+            &parts.sigma,
+            &mut parts.rho[..n],
+            &mut parts.p,
+        );
         if self.boundaries.is_active() {
-            let world = self.par.as_ref().map(|ex| ex.world());
-            self.boundaries.impose(&self.phases, parts, world, dt > 0.0);
+            self.boundaries
+                .impose(&self.phases, parts, self.comm.as_ref(), dt > 0.0);
         }
-        crate::parallel::update_ghosts(&mut self.par, parts);
+        self.comm.update_ghosts(parts);
         self.timers.stop(TimerPhase::Density, t0);
+    }
 
+    /// The wall boundary condition of [`crate::physics::walls`].
+    fn wall_boundary(&mut self) {
         let t0 = self.timers.start();
-        let g = self.physics.body_acceleration_at(self.time);
+        let (ws, parts) = (&mut self.ws, &mut self.parts);
         wall_boundary(
             &self.kernel,
             &ws.pairs,
             &ws.walls,
-            &g,
-            pb,
+            &self.physics.body_acceleration_at(self.time),
+            self.physics.background_pressure,
             self.physics.min_pressure,
             self.physics.wall_volume,
             &self.tait,
@@ -341,18 +378,22 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             &mut ws.wall_sums,
         );
         self.timers.stop(TimerPhase::Walls, t0);
+    }
 
+    /// The pressure and viscous pair forces of [`crate::physics::forces`] into `acc`. The last
+    /// ghost refresh of the step flies while the pairs among the particles the rank had before
+    /// the halo (`ws.interior_pairs`, all pairs serially) add their forces; the pairs touching
+    /// remote ghosts follow. Same pairs, same order as one pass.
+    fn pair_forces(&mut self) {
         let t0 = self.timers.start();
-        // The last ghost refresh of the step flies while the pairs among the particles the rank
-        // had before the halo (`ws.interior_pairs`, all pairs serially) add their forces; the
-        // pairs touching remote ghosts follow. Same pairs, same order as one pass.
+        let (ws, parts) = (&mut self.ws, &mut self.parts);
         let all = ws.pairs.fluid.len();
-        let interior = if self.par.is_none() {
-            all
-        } else {
+        let interior = if self.comm.is_parallel() {
             ws.interior_pairs
+        } else {
+            all
         };
-        let halo_base = crate::parallel::halo_start(&self.par, parts);
+        let halo_base = self.comm.halo_start(parts);
         let (kernel, n_phases, eta) = (&self.kernel, self.phases.phases.len(), &self.eta_pair);
         let scale = self.physics.gradient_scale;
         let pairs = &ws.pairs;
@@ -386,7 +427,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 }
             };
         let factors = &mut ws.factors;
-        crate::parallel::update_ghosts_overlapped(&mut self.par, parts, |parts| {
+        self.comm.update_ghosts_overlapped(parts, &mut |parts| {
             factors.update(&parts.pos, &parts.vel, &parts.sigma, &parts.p);
             parts.acc.fill([0.0; D]);
             add_forces(0..interior, parts, factors);
@@ -396,45 +437,28 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             add_forces(interior..all, parts, factors);
         }
         self.timers.stop(TimerPhase::Forces, t0);
-        if self.surface.is_active() {
-            let t0 = self.timers.start();
-            surface_forces(
-                &mut self.surface,
-                &self.kernel,
-                &ws.pairs,
-                parts,
-                self.physics.gradient_scale,
-                &mut self.par,
-            );
-            self.timers.stop(TimerPhase::SurfaceTension, t0);
-        }
+    }
+
+    /// Forces → accelerations with gravity ([`crate::physics::forces::accelerations`]), the
+    /// mean-velocity forcing of a phase, and the accelerations the inlet and outlet buffers
+    /// prescribe. A non-finite acceleration stops the run with its diagnosis.
+    fn accelerations(&mut self, dt: Real) -> Result<(), BlowUp> {
         let t0 = self.timers.start();
-        let mut bad = None;
-        for i in 0..parts.len() {
-            if i < parts.n_real && ws.flags[i] & OWNED_FLUID != 0 {
-                let inv_m = 1.0 / parts.mass[i];
-                let a = &mut parts.acc[i];
-                for d in 0..D {
-                    a[d] = a[d] * inv_m + g[d];
-                }
-                if bad.is_none() && !a.iter().all(|c| c.is_finite()) {
-                    bad = Some(i);
-                }
-            } else {
-                parts.acc[i] = [0.0; D];
-            }
-        }
+        let (ws, parts) = (&self.ws, &mut self.parts);
+        let flags = &ws.flags;
+        let owned_fluid = |i: usize| flags[i] & OWNED_FLUID != 0;
+        let g = self.physics.body_acceleration_at(self.time);
+        let bad = accelerations(owned_fluid, parts.n_real, &parts.mass, &g, &mut parts.acc);
         if let Some(f) = self.forcing.as_mut() {
             let n = parts.n_real;
-            let flags = &ws.flags;
             f.apply(
                 dt,
                 &parts.phase[..n],
                 &parts.mass[..n],
                 &parts.vel[..n],
                 &mut parts.acc[..n],
-                |i| flags[i] & OWNED_FLUID != 0,
-                self.par.as_ref().map(|ex| ex.world()),
+                owned_fluid,
+                self.comm.as_ref(),
             );
         }
         if self.boundaries.is_active() {
@@ -448,15 +472,10 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             );
         }
         self.timers.stop(TimerPhase::Forces, t0);
-        if let Some(i) = bad {
-            return Err(self.diagnose_particle(i));
+        match bad {
+            Some(i) => Err(self.diagnose_particle(i)),
+            None => Ok(()),
         }
-        if self.physics.shifting.coefficient > 0.0 && dt > 0.0 {
-            let t0 = self.timers.start();
-            self.shift_particles(dt);
-            self.timers.stop(TimerPhase::Shifting, t0);
-        }
-        Ok(())
     }
 
     /// Ghosts, cell list, pair lists and σ (summed while the pairs are found) in one piece (serial runs, and parallel runs with
@@ -465,7 +484,8 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let ws = &mut self.ws;
         let parts = &mut self.parts;
         let t0 = self.timers.start();
-        crate::parallel::add_halo(&mut self.par, parts, &self.grid, &mut ws.cells, |_, _| ());
+        self.comm
+            .add_halo(parts, &self.grid, &mut ws.cells, &mut |_, _| ());
         add_periodic_ghosts(parts, &self.grid, &mut ws.cells);
         ws.cells.build(self.grid.cell_count());
         role_flags(parts, &self.phases, &mut ws.flags);
@@ -507,12 +527,8 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let cutoff = kernel.cutoff();
         let timers = &mut self.timers;
         let mut interface = start_interface(&mut self.surface, self.whole_list_passes);
-        crate::parallel::add_halo(
-            &mut self.par,
-            &mut self.parts,
-            grid,
-            &mut ws.cells,
-            |parts, cells| {
+        self.comm
+            .add_halo(&mut self.parts, grid, &mut ws.cells, &mut |parts, cells| {
                 let t0 = timers.start();
                 add_periodic_ghosts(parts, grid, cells);
                 cells.build(grid.cell_count());
@@ -537,11 +553,10 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                     ),
                 );
                 timers.stop(TimerPhase::Pairs, t0);
-            },
-        );
+            });
         let parts = &mut self.parts;
         let t0 = timers.start();
-        let start = crate::parallel::halo_start(&self.par, parts);
+        let start = self.comm.halo_start(parts);
         add_periodic_ghosts_from(parts, grid, &mut ws.cells, start);
         // Every new particle is a ghost.
         let ghost_role = |ph: u8| if phases.get(ph).is_fluid() { FLUID } else { 0 };
@@ -633,6 +648,29 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
     pub fn pair_count(&self) -> usize {
         self.ws.pairs.fluid.len()
     }
+
+    /// Run this simulation as one rank of a parallel run: `comm` talks to the other ranks,
+    /// and `grid` (the search grid of the rank's sub-domain) replaces the serial grid; the
+    /// particles move to their owners at the next force update.
+    pub fn attach_communicator(&mut self, comm: Box<dyn Communicator<D>>, grid: Grid<D>) {
+        self.grid = grid;
+        self.comm = comm;
+    }
+
+    /// The other ranks of the run (sums and maxima over them, the decomposition's figures).
+    pub fn comm(&self) -> &dyn Communicator<D> {
+        self.comm.as_ref()
+    }
+
+    /// The sums and maxima over the ranks of the run.
+    pub fn reduce(&self) -> &dyn Reduce {
+        self.comm.as_ref()
+    }
+
+    /// Log lines of the exchange (re-balancing) since the last call.
+    pub fn take_events(&mut self) -> Vec<String> {
+        self.comm.take_events()
+    }
 }
 
 /// The interface pairs to gather during this step's pair build: those of `surface` when it is
@@ -662,7 +700,7 @@ fn surface_forces<const D: usize, K: Kernel<D>>(
     pairs: &PairList,
     parts: &mut Particles<D>,
     gradient_scale: Real,
-    par: &mut Option<crate::parallel::Exchange<D>>,
+    comm: &mut dyn Communicator<D>,
 ) {
     surface.add_forces(
         kernel,
@@ -674,6 +712,6 @@ fn surface_forces<const D: usize, K: Kernel<D>>(
         &parts.ghost_source,
         gradient_scale,
         &mut parts.acc,
-        |normals| crate::parallel::refresh_normals(par, normals),
+        |normals| comm.refresh_normals(normals),
     );
 }

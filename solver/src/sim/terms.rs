@@ -40,7 +40,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 &self.ws.pairs,
                 &mut self.parts,
                 self.physics.gradient_scale,
-                &mut self.par,
+                self.comm.as_mut(),
             );
         }
         std::mem::swap(&mut surface, &mut self.parts.acc);

@@ -442,7 +442,7 @@ pub fn channel_inlet_outlet(case: &Case) -> Result<Measurement, ValidationError>
     let profile = inlet.profile.clone();
     let height = profile.last().map_or(1.0, |p| p[0]) - profile[0][0];
     let u_inlet = |y: Real| {
-        crate::boundaries::Profile::PiecewiseLinear {
+        crate::case::open_boundaries::Profile::PiecewiseLinear {
             axis: 1,
             points: profile.clone(),
         }

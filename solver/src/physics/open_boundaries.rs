@@ -76,14 +76,12 @@
 
 mod face;
 
-use crate::case::multiphase::{Direction, InletSpec, OutletSpec};
+use crate::case::open_boundaries::{Direction, InletSpec, OutletSpec, Profile};
 use crate::case::Case;
+use crate::comm::Reduce;
 use crate::math::{from_slice, Real, Vector};
 use crate::particles::{Particles, PhaseTable};
 use face::FaceBins;
-use mpi::collective::SystemOperation;
-use mpi::topology::SimpleCommunicator;
-use mpi::traits::*;
 
 /// Cumulative particle counts and masses through the permeable boundaries (of one rank, or
 /// summed over all ranks by [`PermeableBoundaries::totals`]).
@@ -109,38 +107,6 @@ impl FlowTotals {
 
 /// Id offset of a spawned particle from the particle whose crossing spawned it.
 pub const SPAWN_STRIDE: u64 = 1 << 32;
-
-/// Prescribed inflow speed.
-#[derive(Clone, Debug)]
-pub enum Profile {
-    Constant(Real),
-    /// (transverse position, speed) points along `axis`, linear in between.
-    PiecewiseLinear {
-        axis: usize,
-        points: Vec<[Real; 2]>,
-    },
-}
-
-impl Profile {
-    /// Speed at transverse position `s`, clamped to the end values outside the points.
-    pub fn speed(&self, x: &[Real]) -> Real {
-        match self {
-            Profile::Constant(u) => *u,
-            Profile::PiecewiseLinear { axis, points } => {
-                let s = x[*axis];
-                let k = points.partition_point(|p| p[0] <= s);
-                if k == 0 {
-                    points[0][1]
-                } else if k == points.len() {
-                    points[k - 1][1]
-                } else {
-                    let (a, b) = (points[k - 1], points[k]);
-                    a[1] + (s - a[0]) / (b[0] - a[0]) * (b[1] - a[1])
-                }
-            }
-        }
-    }
-}
 
 #[derive(Clone, Debug)]
 struct Buffer<const D: usize> {
@@ -308,27 +274,17 @@ impl<const D: usize> PermeableBoundaries<D> {
         }
     }
 
-    /// The counts of this rank, summed over the ranks of `world` (a collective call there).
-    pub fn totals(&self, world: Option<&SimpleCommunicator>) -> FlowTotals {
-        let local = FlowTotals {
-            inflow_count: self.inflow_count,
-            outflow_count: self.outflow_count,
-            inflow_mass: self.inflow_mass,
-            outflow_mass: self.outflow_mass,
-        };
-        let Some(world) = world else {
-            return local;
-        };
-        let counts = [local.inflow_count, local.outflow_count];
-        let masses = [local.inflow_mass, local.outflow_mass];
-        let (mut c, mut m) = ([0u64; 2], [0.0; 2]);
-        world.all_reduce_into(&counts[..], &mut c[..], SystemOperation::sum());
-        world.all_reduce_into(&masses[..], &mut m[..], SystemOperation::sum());
+    /// The counts of this rank, summed over the ranks of the run (a collective call).
+    pub fn totals(&self, reduce: &dyn Reduce) -> FlowTotals {
+        let mut counts = [self.inflow_count, self.outflow_count];
+        let mut masses = [self.inflow_mass, self.outflow_mass];
+        reduce.sum_counts_in_place(&mut counts);
+        reduce.sum_in_place(&mut masses);
         FlowTotals {
-            inflow_count: c[0],
-            outflow_count: c[1],
-            inflow_mass: m[0],
-            outflow_mass: m[1],
+            inflow_count: counts[0],
+            outflow_count: counts[1],
+            inflow_mass: masses[0],
+            outflow_mass: masses[1],
         }
     }
 
@@ -366,12 +322,12 @@ impl<const D: usize> PermeableBoundaries<D> {
     /// buffer particles from the fluid downstream of the face, the prescribed pressure and
     /// (with `set_velocity`, in a step but not at the initial force update, so a restart
     /// continues unchanged) the extrapolated velocity of the outlet buffer particles. A
-    /// collective call under MPI (`world`): the bins are summed over the ranks.
+    /// collective call: the bins are summed over the ranks.
     pub fn impose(
         &mut self,
         phases: &PhaseTable,
         parts: &mut Particles<D>,
-        world: Option<&SimpleCommunicator>,
+        reduce: &dyn Reduce,
         set_velocity: bool,
     ) {
         for b in self.inlets.iter_mut().flat_map(|i| &mut i.bins) {
@@ -399,27 +355,24 @@ impl<const D: usize> PermeableBoundaries<D> {
                 }
             }
         }
-        if let Some(world) = world {
-            self.scratch.clear();
-            for b in self.inlets.iter().flat_map(|i| &i.bins) {
-                self.scratch.extend_from_slice(&b.sums);
-            }
-            for b in self.outlets.iter().flat_map(|o| &o.bins) {
-                self.scratch.extend_from_slice(&b.sums);
-            }
-            let mut global = vec![0.0; self.scratch.len()];
-            world.all_reduce_into(&self.scratch[..], &mut global[..], SystemOperation::sum());
-            let mut k = 0;
-            let bins = self
-                .inlets
-                .iter_mut()
-                .flat_map(|i| &mut i.bins)
-                .chain(self.outlets.iter_mut().flat_map(|o| &mut o.bins));
-            for b in bins {
-                let n = b.sums.len();
-                b.sums.copy_from_slice(&global[k..k + n]);
-                k += n;
-            }
+        self.scratch.clear();
+        for b in self.inlets.iter().flat_map(|i| &i.bins) {
+            self.scratch.extend_from_slice(&b.sums);
+        }
+        for b in self.outlets.iter().flat_map(|o| &o.bins) {
+            self.scratch.extend_from_slice(&b.sums);
+        }
+        reduce.sum_in_place(&mut self.scratch);
+        let mut k = 0;
+        let bins = self
+            .inlets
+            .iter_mut()
+            .flat_map(|i| &mut i.bins)
+            .chain(self.outlets.iter_mut().flat_map(|o| &mut o.bins));
+        for b in bins {
+            let n = b.sums.len();
+            b.sums.copy_from_slice(&self.scratch[k..k + n]);
+            k += n;
         }
         for i in 0..parts.n_real {
             if !phases.get(parts.phase[i]).is_fluid() {
@@ -655,7 +608,7 @@ mod tests {
                 parts.p[k] = 7.0;
             }
             parts.push([0.31, 0.05], [1.0, 0.0], 2.5e-5, 0, 3);
-            b.impose(&phases, &mut parts, None, true);
+            b.impose(&phases, &mut parts, &crate::comm::Serial, true);
             for d in 0..2 {
                 assert!(
                     (parts.vel[3][d] - expect[d]).abs() < 1e-12,
