@@ -1,15 +1,26 @@
-//! The time loop of one rank: [`Simulation`] owns the particle state and the per-step scratch,
+//! One rank's state and step: [`Simulation`] owns the particle state and the per-step scratch,
 //! and advances it by kick–drift–kick (velocity Verlet) with the density re-summed after the
-//! drift:
+//! drift. The stages of [`Simulation::step`], in order; each is a method here that calls the
+//! module of its physics, and talks to other ranks only through [`crate::comm`]:
 //!
-//! 1. Δt from the current state; v += ½Δt a; x += Δt v (owned fluid only, walls are fixed);
-//! 2. wrap periodic axes, stop on particles that left the box;
-//! 3. compaction into cell order, periodic ghosts, cell list, pair lists with σ (each pair's
-//!    kernel value is added as the pair is found, [`crate::pairs::DensitySink`]);
-//! 4. EOS, ghost refresh, wall boundary condition, ghost refresh, forces → a, the
-//!    mean-velocity forcing of a phase (when the case has one; [`crate::physics::forcing`]),
-//!    particle shifting of the positions (when enabled; [`crate::physics::shifting`]);
-//! 5. v += ½Δt a.
+//! 1. Δt ([`crate::physics::timestep`], the maximum speed over the ranks); v += ½Δt a;
+//!    x += Δt v (owned fluid only, walls are fixed); wrap periodic axes; particles cross the
+//!    inlet and outlet faces ([`crate::physics::open_boundaries`]); stop on particles that left
+//!    the box;
+//! 2. `migrate_and_compact`: migration to the owning rank, compaction into cell order
+//!    ([`crate::cells`]);
+//! 3. `neighbours_whole` / `neighbours_split`: periodic ghosts ([`crate::halo`]), the MPI halo,
+//!    the cell list and the pair lists with σ (each pair's kernel value is added as the pair is
+//!    found, [`crate::pairs::DensitySink`]);
+//! 4. `density_and_pressure`: ρ = mσ, the equation of state ([`crate::physics::eos`]), the
+//!    inlet and outlet buffers' pressure and velocity, a ghost refresh;
+//! 5. `wall_boundary`: the wall particles' pressure and velocity ([`crate::physics::walls`]);
+//! 6. `pair_forces`: pressure and viscous pair forces ([`crate::physics::forces`]);
+//! 7. `surface_tension`: the surface force and wetting ([`crate::physics::surface_tension`]);
+//! 8. `accelerations`: a = F/m + g, the mean-velocity forcing of a phase
+//!    ([`crate::physics::forcing`]), the accelerations the buffers prescribe;
+//! 9. `shift_particles` (when enabled; [`crate::physics::shifting`]);
+//! 10. v += ½Δt a.
 //!
 //! The state after a step is exactly (x, v, a, m, phase, id, t, step), all of which an output
 //! step stores, so a restart continues bitwise identically.
@@ -273,8 +284,8 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         Ok(StepInfo { dt, limit })
     }
 
-    /// Steps 3–4 of the module doc, as its stages in order: neighbours, density, pressure,
-    /// walls, accelerations, and the shifting of a step of size `dt` (none for `dt = 0`).
+    /// Stages 2–9 of the module doc, for a step of size `dt` (`dt = 0`: the initial force
+    /// update, without shifting).
     fn update_forces(&mut self, dt: Real) -> Result<(), BlowUp> {
         self.migrate_and_compact();
         if self.comm.is_parallel()
@@ -288,18 +299,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         self.density_and_pressure(dt);
         self.wall_boundary();
         self.pair_forces();
-        if self.surface.is_active() {
-            let t0 = self.timers.start();
-            surface_forces(
-                &mut self.surface,
-                &self.kernel,
-                &self.ws.pairs,
-                &mut self.parts,
-                self.physics.gradient_scale,
-                self.comm.as_mut(),
-            );
-            self.timers.stop(TimerPhase::SurfaceTension, t0);
-        }
+        self.surface_tension();
         self.accelerations(dt)?;
         if self.physics.shifting.coefficient > 0.0 && dt > 0.0 {
             let t0 = self.timers.start();
@@ -437,6 +437,23 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
             add_forces(interior..all, parts, factors);
         }
         self.timers.stop(TimerPhase::Forces, t0);
+    }
+
+    /// The surface-tension force and wetting (when the case has surface tension).
+    fn surface_tension(&mut self) {
+        if !self.surface.is_active() {
+            return;
+        }
+        let t0 = self.timers.start();
+        surface_forces(
+            &mut self.surface,
+            &self.kernel,
+            &self.ws.pairs,
+            &mut self.parts,
+            self.physics.gradient_scale,
+            self.comm.as_mut(),
+        );
+        self.timers.stop(TimerPhase::SurfaceTension, t0);
     }
 
     /// Forces → accelerations with gravity ([`crate::physics::forces::accelerations`]), the
