@@ -1,4 +1,5 @@
-//! Permeable boundaries (Braun et al. 2015; DESIGN.md §3): inlet and outlet buffers.
+//! Permeable boundaries (Braun et al. 2015): inlet and outlet buffers. The model, its reasons
+//! and its references: docs/physics/open-boundaries.md.
 //!
 //! - **Inlet.** A buffer box upstream of the inlet face, filled with lattice particles by the
 //!   case's fluid regions. Every fluid particle inside the box is a buffer particle: its velocity
@@ -8,71 +9,29 @@
 //!   like any fluid particle. When a buffer particle crosses the inlet face during a drift it
 //!   becomes an ordinary fluid particle (counted as *in*) and a new buffer particle of the same
 //!   phase and mass is spawned one buffer length upstream (the length is a whole number of dx,
-//!   so the lattice continues seamlessly), with a fresh particle id.
-//!   Its pressure is extrapolated from the fluid of its own phase next to the face (zero
-//!   gradient, [`face`]): with the pressure of its lattice instead, the fluid behind the face
-//!   had to carry the whole pressure drop of the channel as a jump against the buffer. The
-//!   bins are per phase because a gas buffer row next to a liquid film otherwise read the
-//!   liquid's pressure noise (±10 kPa against the gas's ±0.5 kPa) into particles 770× lighter.
+//!   so the lattice continues seamlessly), with a fresh particle id. Its pressure is
+//!   extrapolated from the fluid of its own phase next to the face (zero gradient, [`face`]).
 //! - **Relaxation zone.** Fluid within `relaxation_length` (default: the buffer length) past
 //!   the inlet face, beside the box, gets the extra acceleration w (u_in − v) c / L, with the
 //!   prescribed velocity u_in (profile speed along the flow, zero across it), its phase's sound
-//!   speed c, the zone length L and the weight w = (1 − d/L)² at the distance d past the face:
-//!   the relaxation rate falls from c/L (one acoustic crossing of the zone; 4e5 s⁻¹ for a
-//!   liquid at 50 m/s and L = 0.12 mm, so Δt·rate ≈ 0.01–0.04 and the explicit kick is stable)
-//!   at the face to zero at its end. This is the relaxation (generation/absorption) zone of
-//!   wave makers (e.g. Altomare et al. 2017, DualSPHysics) applied to an inlet: without it the
-//!   buffer is a rigid, velocity-driven lattice that the fluid behind the face can only strike.
-//!   Measured on the prefilmer's film inlet (a 2.2 mm × 1.1 mm cut of the coarse atomizer,
-//!   dx = 20 µm, 80 µm film at 0.617 m/s under a 50 m/s air layer, one rank): the film's
-//!   acoustic noise grows everywhere (liquid pressure s.d. 3 kPa at 0.1 ms, 4.5 kPa at 0.5 ms
-//!   against the background pressure of 5 kPa), so the liquid goes into tension (−10 to
-//!   −90 kPa) and the tensile instability pulls it together; in the interior the particles
-//!   separate again, but next to the face the fluid was pulled onto the buffer rows (whose
-//!   extrapolated pressure was just as negative, −42 kPa at the wall row) and the run blew up
-//!   on a buffer particle of the wall row at t = 6.37e-4 s (the full coarse atomizer: 6.6e-4 s).
-//!   Buffer pressures from the face mean (3.9e-4 s), floored at the background pressure
-//!   (4.2e-4 s), or from the buffer's own summation (7.0e-4 s), per-phase bins alone
-//!   (6.45e-4 s), a background pressure of 20 kPa (the air blew up at 2.0e-4 s), particle
-//!   shifting (1.8e-4 s) and an artificial viscosity α = 0.02 (8.8e-4 s) did not cure it; with
-//!   the relaxation zone the cut ran to its end time 1.2e-3 s, the noise next to the face
-//!   dropping from 0.07–0.10 to 0.02–0.03 m/s (rms transverse velocity within 0.1 mm).
+//!   speed c, the zone length L and the weight w = (1 − d/L)² at the distance d past the face.
 //! - **Outlet.** A buffer box downstream of the outlet face. Particles inside have a prescribed
 //!   pressure (`pressure`, default the background pressure) and the velocity extrapolated from
 //!   the fluid next to the face (zero gradient), and zero acceleration; they are deleted
 //!   (counted as *out*) once they pass the plane of its downstream face, or leave the box
-//!   across the flow (a particle that drifts into a wall inside the outlet no longer feels the
-//!   wall; letting it go would stop the run as an escape). This is the outlet of Tafuni et al.
-//!   (2018) at zeroth order, with **no backflow**: the velocity component against the flow
-//!   is dropped in the buffer (the extrapolated one and a particle's own where no fluid of its
-//!   phase lies ahead), so buffer particles never drift back into the domain. Without it the
-//!   prefilmer's recirculating wake reached the outlet (the air just ahead of the face at
-//!   −1 to −3 m/s from 10.4 ms on): the buffer particles there drifted back into the domain,
-//!   nothing refilled the buffer from behind, and bands of it emptied (10.8–12 ms). A void
-//!   holds the pressure floor, 5 kPa under the air around it, so when the detached ligament
-//!   reached the face at 12.0 ms the air rushed into the voids beside it at up to 129 m/s
-//!   (density error 26–34 %) and the run blew up at 12.33 ms on an air particle driven
-//!   through the bottom wall. (Letting the buffer turn into an inlet for reverse flow, as
-//!   DualSPHysics does, would spawn particles whose ids this scheme cannot keep unique: a
-//!   particle may cross an outlet face inward many times.) The outlet of the previous version
-//!   froze the velocity a particle entered with and summed its density like any fluid
-//!   particle: nothing then fixed the pressure level, particles piled up in front of the
-//!   buffer (the channel's outlet profile was 5.3 % off the inlet parabola at t = 0.3 s and
-//!   the run went unstable after 0.5 s).
+//!   across the flow. No backflow: the velocity component against the flow is dropped in the
+//!   buffer (the extrapolated one and a particle's own where no fluid of its phase lies ahead),
+//!   so buffer particles never drift back into the domain.
 //! - Both buffers must be at least two cut-offs long in the flow direction, so every buffer
-//!   particle the fluid sees has a full kernel support (a truncated support lowers σ and so
-//!   raises p/σ² in the pair force).
+//!   particle the fluid sees has a full kernel support.
 //!
 //! Membership is by position only, so a restart needs no extra state. Mass is then balanced
 //! exactly: the fluid mass outside the inlet buffers changes only by the masses counted in and
 //! out (each an exact sum of particle masses; [`PermeableBoundaries::domain_mass`] is the check).
-//! Choices: fluid that flows back across an inlet face into its buffer is deleted and counted
-//! as *out* (as a buffer particle it would be spawned twice); the
-//! cumulative counts restart from zero in a restarted run (the step attributes of the earlier
-//! run keep theirs). A particle spawned by the crossing of particle `id` gets the id
-//! `id + 2³²` ([`SPAWN_STRIDE`]): every particle crosses an inlet face outward at most once
-//! (flowing back deletes it), so ids stay unique, and they are the same on any number of ranks
-//! and after a restart, with no counter to keep. The initial ids must be below 2³².
+//! Fluid that flows back across an inlet face into its buffer is deleted and counted as *out*;
+//! the cumulative counts restart from zero in a restarted run. A particle spawned by the
+//! crossing of particle `id` gets the id `id + 2³²` ([`SPAWN_STRIDE`]), unique and the same on
+//! any number of ranks and after a restart. The initial ids must be below 2³².
 
 mod face;
 
@@ -253,7 +212,7 @@ pub struct PermeableBoundaries<const D: usize> {
 impl<const D: usize> PermeableBoundaries<D> {
     /// The boundaries of `case`.
     pub fn new(case: &Case) -> Self {
-        // Phase slots 0 gas, 1 liquid, 2 wall, further phases from 3 on (DESIGN.md §2).
+        // Phase slots 0 gas, 1 liquid, 2 wall, further phases from 3 on (ARCHITECTURE.md).
         let slots = case.phases.len().max(2) + 1;
         let per_phase = |lo: &Vector<D>, hi: &Vector<D>, axis: usize| {
             vec![FaceBins::new(lo, hi, axis, case.dx); slots]

@@ -1,159 +1,39 @@
 //! Continuum surface force (CSF) with a reproducing-divergence curvature (Adami, Hu & Adams
-//! 2010, JCP 229) and the static contact angle at walls (the idea of Wieth et al. 2014).
+//! 2010) and the static contact angle at walls (Wieth et al. 2014). The model, its reasons and
+//! its references: docs/physics/surface-tension.md; the steps below are numbered as there.
 //!
-//! The exact scheme, per step, after the pressures are known:
+//! Per force evaluation, after the pressures are known:
 //!
-//! 1. **Colour gradients** (one pair loop). The colour of particle j seen from particle i is
-//!    c_j = 1 if j is a fluid of another phase than i, else 0 (walls count as i's own phase, so
-//!    they create no interface). With volumes V = 1/σ (number density) and ∇_i W_ij = F r_ij:
-//!    - the *force gradient* g_i = L_i⁻¹ (1/V_i) Σ_j σ_ab ½ (V_i² + V_j²) ∇_i W_ij, with
-//!      σ_ab the coefficient of the phase pair (so several phase pairs are summed into one
-//!      vector; exact for two phases) and the renormalization L_i = −Σ_j V_j r_ij ⊗ ∇_i W_ij
-//!      over *every* neighbour j of i (same phase, other phase and wall: one extra walk of the
-//!      whole fluid list, which holds the fluid–wall pairs, for the owned particles that get
-//!      a force, κ_i ≠ 0 after step 6; `renormalize_force_grad`). L_i is 0.964 / 0.970 × I on
-//!      the 2D / 3D lattice (see step 5) and further from I on a disordered support; the
-//!      renormalization makes the gradient moment exact (an earlier session measured the
-//!      discrete ∫δ of the 2D drops at R/dx = 12.5 / 25: 0.991 / 0.998 with it, 0.955 / 0.962
-//!      without). Where L_i is ill-conditioned (|det L_i| ≤ [`MOMENT_CONDITION`]
-//!      (tr L_i / D)^D) or tr L_i ≤ 0, g_i is not renormalized. The ½ splits the jump equally
-//!      between the two sides of
-//!      the interface *at any density ratio*, because the sum-form pressure term of
-//!      [`crate::physics::forces`] puts the pressure jump equally on both sides: on a regular
-//!      support the pressure force of a band particle is (p_l − p_g) V² Σ_{j across} ∇W on the
-//!      liquid and on the gas side alike, so each side is in equilibrium at p_l − p_g = σκ only
-//!      if each carries σκ V² Σ ∇W of surface force. Session 8 measured what the
-//!      density-weighted split c̃_ij = ρ_i / (ρ_i + ρ_j) of Adami et al. (2010) (which belongs
-//!      with their density-weighted inter-particle pressure, not with this sum form) did at
-//!      density ratio 770, where it puts the whole jump on the liquid: the liquid band balances
-//!      at 2σκ, the gas band not at all, and the gas is pushed off the drop until a void opens.
-//!      In the oscillating drop (`oscillating-droplet-ratio770-2d` at R/dx = 12.5, t = 10–40)
-//!      the nearest gas particle of a liquid band particle sat 1.69 dx away, and the band
-//!      particles of both phases crowded to 0.67 / 0.72 dx along the interface (1.02, 0.96 and
-//!      0.78 dx with the equal split; 1.04 and 0.96 dx at density ratio 1). The void made the
-//!      surface force depend on the gap, which breathes behind the interface motion: the mode-2
-//!      generalized surface force Σ_i F_i·(x_i, −y_i) of the liquid, regressed on the shape
-//!      q = ½ Σ m (x² − y²) and its rate over 4-unit windows, had a rate part of damping
-//!      −0.08 (negative: the force fed the mode; viscosity +0.026, theory 0.057 in all), and
-//!      the mode grew. With the equal split the surface force's damping is +0.01 and the total
-//!      0.05–0.09, the mode decays; the gas particles, which now carry half the force, are
-//!      held by the pressure jump they also carry (max |v| 0.17–0.22 against 0.02–0.03
-//!      before, all in the gas band; density error 1.3–1.5 %). The atomizer with the equal
-//!      split, restarted from the coarse run at 11.38 ms, detaches its ligament at 11.44 ms
-//!      instead of 11.50 ms and runs to 11.8 ms with the same speeds and density errors;
-//!    - the *geometric gradient* n_i = Σ_j V_j c_j ∇_i W_ij, whose direction is the interface
-//!      normal pointing out of i's phase;
+//! 1. **Colour gradients** (one pair loop over the cross-phase pairs). With volumes V = 1/σ and
+//!    ∇_i W_ij = F r_ij:
+//!    - the *force gradient* g_i = L_i⁻¹ (1/V_i) Σ_j σ_ab ½ (V_i² + V_j²) ∇_i W_ij over the
+//!      neighbours j of another fluid phase; the ½ splits the force equally between the two
+//!      phases, as the sum-form pressure of [`crate::physics::forces`] shares the jump. The
+//!      renormalization L_i = −Σ_j V_j r_ij ⊗ ∇_i W_ij runs over *every* neighbour (one extra
+//!      walk of the whole fluid list, for the owned particles with κ_i ≠ 0 after step 6;
+//!      `renormalize_force_grad`); it is skipped where L_i is ill-conditioned
+//!      ([`MOMENT_CONDITION`]) or tr L_i ≤ 0;
+//!    - the *geometric gradient* n_i = Σ_j V_j c_j ∇_i W_ij (c_j = 1 for a fluid of another
+//!      phase, else 0; walls count as i's own phase), the normal out of i's phase;
 //!    - the *wall gradient* w_i = Σ_{j wall} V_j ∇_i W_ij (points into the wall).
-//! 2. **Filtered normals.** The direction of n_i is replaced by that of its Shepard-type
-//!    average over the particles with a resolved gradient (the test of step 3),
-//!    Σ_j s_ij n̂_j W_ij V_j (self included, s_ij = −1 across the interface, where n_j points the
-//!    other way); |n_i| is kept. One filter pass in the spirit of Olejnik & Pozorski (2019),
-//!    who smooth the normal field rather than the colour: the lattice staircase and particle
-//!    disorder put noise into the normal directions that the divergence of step 4 amplifies
-//!    (curvatures of 20–50 against 2.5 on a 60° cap of R/dx ≈ 20). Measured at CI size: the
-//!    contact-angle drops settle at 63.7°, 92.0° and 117.3° (60°, 90°, 120° imposed) instead
-//!    of creeping to 56.9° and 105.1°. The filter is on only in cases with a contact angle:
-//!    it also changes the curvature of a free oscillating interface, which at R/dx = 12.5 puts
-//!    the mode-2 period of the oscillating droplet 9.6 % short of Lamb's instead of 0.6 % (while it
-//!    lowers the static droplet's spurious currents, Ca 2.96e-3 → 2.37e-3 in 2D and
-//!    1.1e-2 → 2.5e-3 in 3D).
-//! 3. **Resolved normals.** A particle's unit normal n̂_i = n_i / |n_i| is used only where
-//!    |n_i| h > ε (ε = [`NORMAL_THRESHOLD`]); elsewhere the particle gets no surface force and
-//!    does not enter the curvature sums, so bulk particles (n_i = 0 exactly) and particles at the
-//!    rim of the interface band with noisy directions get no spurious force.
-//! 4. **Wetting.** A resolved particle with wall neighbours (|w_i| h > ε) whose phase has a
-//!    static contact angle θ gets its normal replaced by n̂ = n̂_w cos θ + t̂ sin θ, with the wall
-//!    normal n̂_w = −w_i/|w_i| (out of the wall) and t̂ the unit projection of the uncorrected n̂
-//!    on the wall plane (the direction along the wall away from the phase). The curvature of the
-//!    corrected normals then bends the interface until it meets the wall at θ; surface tension
-//!    does the rest, as in Wieth et al.
-//! 5. **Curvature** by the tensor (renormalized) divergence over resolved neighbours
-//!    (Bonet & Lok 1999, CMAME 180:97, applied to the divergence):
-//!    κ_i = ∇·n̂_i = tr(M_i⁻¹ T_i), M_i = Σ_j V_j F_ij r_ij ⊗ r_ij,
-//!    T_i = Σ_j V_j F_ij (n̂_i − s_ij n̂_j) ⊗ r_ij (∇_i W_ij = F_ij r_ij), summed over the
-//!    resolved band pairs, with s_ij = +1 for the same phase and −1 across the interface (the
-//!    other phase's normals point the other way). It is exact for linear normal fields on any
-//!    support, the strip-shaped one of a band particle included. Where M_i is nearly singular
-//!    (|det M_i| ≤ [`MOMENT_CONDITION`] (|tr M_i| / D)^D: a rim particle with few, nearly
-//!    collinear resolved neighbours) the scalar form D tr T_i / tr M_i =
-//!    D Σ_j (n̂_i − s_ij n̂_j)·∇_i W_ij V_j / Σ_j r_ij·∇_i W_ij V_j is used, and κ_i = 0 where
-//!    tr M_i ≥ 0 (no resolved neighbour). Why not the scalar form everywhere (the model before
-//!    this change): its denominator makes the divergence exact for linear normal fields even
-//!    with the truncated support at the interface — but only where M_i is isotropic, and a
-//!    band particle's support of resolved neighbours is a strip across the interface, short in
-//!    the normal direction. The tangential gradient of a unit normal field (all a circle's
-//!    normals have) is then divided by a too-large tr M_i / D: the curvature comes out high.
-//!    Measured with the scalar form (sessions 6–10): the static droplet's jump, settled
-//!    (mean over t ∈ [4, 8], 2D, R/dx = 12.5), +14.7 % (bar 5 %), 3D (R/dx = 7.5, mean over
-//!    t ∈ [1.2, 2.4]) +11.3 %; on the lattice drops at t = 0 the force-implied jump
-//!    Σ_i F_i·r̂_i / (2π r_i) is 1.134 / 1.121 σ/R (R/dx = 12.5 / 25) while the discrete ∫δ
-//!    (the sum of |F_i| / |κ_i| per σ) is 0.955 / 0.962: the curvature alone (δ-weighted
-//!    1.19 / 1.17 × 1/R) makes the excess. With the tensor form and the renormalized force
-//!    gradient of step 1 (session 11, CI size, the validation's means over the second half of
-//!    the runs, [`crate::validation::multiphase::static_droplet`]): 2D +0.27 % (sampled every
-//!    0.05 the jump spans 0.94–1.03 × σ/R over t ∈ [4, 8]), 3D +5.98 %; square droplet
-//!    0.75 %; oscillating drop against Lamb 2.91 % (ratio 1) and 1.63 % (ratio 770; against the
-//!    viscous normal mode, the reference since session 12: 1.16 % at h = 1.6 dx and 0.41 %); contact
-//!    angles 59.4° / 89.5° / 117.4° (means over t ∈ [6, 12]); at full resolution
-//!    (`sph-solve validate`, 2026-12-20 13:51 UTC) static 2D +0.52 % (R/dx = 25), 3D
-//!    +3.67 % (R/dx = 10; 10.24 % at the end of the old short run), square 0.58 %, contact
-//!    angles 61.0° / 89.7° / 118.5°, ratio 770 8.40 % (9.35 % of the viscous mode), the
-//!    ratio-1 oscillation 12.94 % of Lamb's (a fit of a signal the spurious currents
-//!    dominate at h = 1.3 dx; at h = 1.6 dx 0.17 % of the viscous mode, see
-//!    [`crate::validation::multiphase`]'s oscillation module). Each change alone is not
-//!    enough: with the tensor form alone the settled 2D jump swings −21.6…+4.3 % (mean
-//!    −10.8 %); the renormalization alone makes the drop stiffer still (the mode-2 restoring
-//!    force of static ellipses cut from the lattice, over the exact σ (n² − 1) ε / R, is
-//!    1.124 / 1.140 scalar, 1.167 / 1.183 renormalized, 0.977 / 0.988 tensor, 1.014 / 1.025
-//!    both, at R/dx = 12.5 / 25). Cost (callgrind, `sph-solve bench --quick --only two-phase
-//!    --dim 3`, 12 evaluations): the surface-tension pass 3.57e8 → 7.58e8 instructions, the
-//!    whole run 2.65e9 → 3.08e9 (+16 %), about half of the increase the extra walk of the
-//!    whole fluid list for L_i and half the 2 × D² sums of M_i and T_i per band pair; wall
-//!    time at 64³ (BENCHMARKS.md) +3 %.
-//! 6. **Band-averaged curvature.** κ_i is replaced by its average over the resolved particles
-//!    of its support weighted by the colour-gradient magnitude,
-//!    κ_i ← Σ_j s_ij κ_j a_j W_ij V_j / Σ_j a_j W_ij V_j (self included, a_j = |n_j| h),
-//!    i.e. the curvature of the interface, taken where the interface is, extended across the
-//!    band, as level-set and volume-of-fluid CSF codes do. Why (the defect this fixes):
-//!    the divergence of step 5 differentiates normals whose direction error on a lattice or
-//!    disordered band is O(1) in radians at any resolution, so its noise is O(1/h) while the
-//!    signal is 1/R: the noise-to-signal ratio grows like R/h. Measured on the lattice drop of
-//!    `static-droplet-2d` at t = 0 (no averaging), the per-particle spread of κ is 1.8, 3.6,
-//!    4.1 × σ/R at R/dx = 10, 20, 25; the band-edge particles (one row further in or out, small
-//!    |n|, the noisiest directions) even carry the wrong sign on average. That noise is a
-//!    force σ δκ |∇c| of random sign: it drives spurious currents that grow with R/dx and,
-//!    at R/dx = 25, disorder the interface until the drop's pressure and shape are noise
-//!    (Ca = η u_max/σ 6.0e-3 at t = 1 and 3.6e-2 at t = 3; the Laplace jump read at single
-//!    instants swinging between 0 and 1.2 σ/R; the mode-2 oscillation lost in the noise).
-//!    The weighting by |n| lets the central rows of the band, whose normals and curvature are
-//!    accurate, set the curvature of the rim rows. It only averages over ~2h along the
-//!    interface, so curvature variations on the scale of the drop (mode 2 has wavelength πR)
-//!    pass unchanged. Measured with `sph-solve validate` (full size, `--only`) and the drop
-//!    tests (CI size), before → after, at R/dx = 12.5 / 25: 2D Laplace error 3.05 % / 10.87 %
-//!    → 3.18 % / 1.75 % (the error now drops with resolution), Ca 2.96e-3 / 6.0e-3 →
-//!    1.64e-3 / 1.17e-3; square droplet 1.55 % → 0.72 % at side/dx = 40; 3D Laplace error at
-//!    R/dx = 7.5 0.39 % (Ca 2.3e-3); contact angles at R/dx = 12.5 62.1°, 91.6°, 118.0°.
-//!    The mode-2 period of the oscillating drop (fitted, see `validation::multiphase`) was
-//!    1.8 % off Lamb's at R/dx = 12.5 but 10.3 % short at R/dx = 25 at the old strain rate
-//!    a = 1, where the spurious currents drown the mode; at a = 3 and against the linear
-//!    viscous theory of the drop in its box (session 5, `validation::multiphase::normal_mode`)
-//!    it is 3.2 % (R/dx = 12.5) and 1.1 % (R/dx = 25) off; the 770 case was 8.0 % off Lamb's at
-//!    R/dx = 12.5.
-//!    Tried and not kept: a tangential normalization of step 5 (denominator Σ F V (r² −
-//!    (r·n̂_i)²), exact for the strip-shaped support of a band where the scalar one over-counts
-//!    the normal direction; it moves the lattice drop's force-implied jump Σ_i F_i·r̂/(2πr_i)
-//!    from 1.11 to 0.94 σ/R, but the measured pressure jumps came out worse: 7.8 % / 17.9 %).
-//! 7. **Force** F_i = −κ_i g_i V_i (per particle; acceleration F_i / m_i), pointing towards the
-//!    centre of curvature on both sides.
+//! 2. **Filtered normals** (only with a contact angle): the direction of n_i becomes that of
+//!    Σ_j s_ij n̂_j W_ij V_j over the resolved particles (s_ij = −1 across the interface).
+//! 3. **Resolved normals**: n̂_i = n_i / |n_i| only where |n_i| h > [`NORMAL_THRESHOLD`];
+//!    elsewhere no force and no part in the curvature sums.
+//! 4. **Wetting**: a resolved particle with wall neighbours whose phase has a contact angle θ
+//!    gets n̂ = n̂_w cos θ + t̂ sin θ (n̂_w = −w_i/|w_i|, t̂ the projection of n̂ on the wall).
+//! 5. **Curvature** by the tensor divergence over the resolved band pairs (Bonet & Lok 1999):
+//!    κ_i = tr(M_i⁻¹ T_i), M_i = Σ_j V_j F_ij r_ij ⊗ r_ij,
+//!    T_i = Σ_j V_j F_ij (n̂_i − s_ij n̂_j) ⊗ r_ij; where M_i is nearly singular
+//!    ([`MOMENT_CONDITION`]) the scalar form D tr T_i / tr M_i, and κ_i = 0 where
+//!    tr M_i ≥ 0 (no resolved neighbour).
+//! 6. **Band-averaged curvature**: κ_i ← Σ_j s_ij κ_j a_j W_ij V_j / Σ_j a_j W_ij V_j (self
+//!    included, a_j = |n_j| h).
+//! 7. **Force** F_i = −κ_i g_i V_i (a force; the acceleration is F_i / m_i).
 //!
-//! Δt: the surface-tension limit of [`crate::physics::timestep`] is C_st √(ρ h³/(2πσ)) with ρ the
-//! phase density; Brackbill's capillary limit uses the mean density of the pair, so
-//! [`SurfaceTension::dt_coefficient`] hands it σ_eff = max_ab σ_ab ρ_min / ρ̄_ab, which makes
-//! the limit of the lightest phase equal to √(ρ̄_ab h³/(2πσ_ab)) of the critical pair. The
-//! equal split of step 1 leaves it so: a capillary wave's inertia is that of both phases
-//! (ω² = σk³/(ρ_a + ρ_b)), and a gas band particle's half of the force is held by the pressure
-//! jump it carries, a balance the acoustic limit already resolves (the ratio-770 drop at both
-//! resolutions, the atomizer restart and the demo's bag ran at their acoustic Δt).
+//! Δt: [`SurfaceTension::dt_coefficient`] hands [`crate::physics::timestep`] the coefficient
+//! σ_eff = max_ab σ_ab ρ_min / ρ̄_ab, so the capillary limit of the lightest phase is
+//! √(ρ̄_ab h³/(2πσ_ab)) of the critical pair.
 
 use crate::kernel::Kernel;
 use crate::math::{dot, norm, Real, Vector};

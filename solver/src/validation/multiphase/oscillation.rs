@@ -3,56 +3,21 @@
 //! The period is fitted, not read off zero crossings: the signal q(t) = I_xx − I_yy of a drop
 //! started by a strain velocity carries, besides the damped mode 2, a slow drift of its mean
 //! (the lattice drop relaxing towards a round one) and higher-mode wiggles from the vortex sheet
-//! the start leaves at the interface. Zero crossings of such a signal are shifted by the drift
-//! and doubled by the wiggles: the same run measured at R/dx = 12.5 gave a half-period of
-//! 0.38–0.52 T_Lamb between consecutive crossings. A least-squares fit of
-//! q(t) ≈ e^{−βt} (A cos ωt + B sin ωt) + C₀ + C₁ t over the whole run uses every sample and is
-//! insensitive to both.
+//! the start leaves at the interface, which shift and double the zero crossings. A
+//! least-squares fit of q(t) ≈ e^{−βt} (A cos ωt + B sin ωt) + C₀ + C₁ t over the whole run uses
+//! every sample and is insensitive to both.
 //!
-//! **The reference: the linear viscous mode 2 of the drop in its box** ([`super::normal_mode`]),
-//! i.e. the Lamb frequency ω_L² = 6σ/((ρ_l + ρ_g) R³) with its exact viscous and image
+//! **The reference** is the linear viscous mode 2 of the drop in its periodic box
+//! ([`super::normal_mode`]): Lamb's ω_L² = 6σ/((ρ_l + ρ_g) R³) with its exact viscous and image
 //! corrections, at the drop's radius and liquid density as run (Σ V and Σ m of the liquid
-//! averaged over the samples). Lamb's inviscid period, damped at the fitted rate,
-//! T_Lamb = 2π/√(ω_L² − β²), is printed beside it. At ratio 770 the two differ by 1.2 %; at
-//! ratio 1 by 8.0 % at the case's Oh = η/√(ρσR) = 0.01: 5.7 % from the vorticity layer at the
-//! interface (δ = √(ν/ω) ≈ 0.019; at equal densities the inner and outer potential flows slip
-//! past each other, so the layer's correction is O(√Oh), not O(Oh) as on a free drop) and 2.2 %
-//! from the images of the periodic box (side 4R). That the viscous mode is the drop's period is
-//! measured (session 12, ratio 1, h = 1.6 dx, a = 3, the fit over t ≤ 1.5; the sample with both
-//! phases' viscosity changed):
+//! averaged over the samples). Lamb's inviscid period damped at the fitted rate,
+//! T_Lamb = 2π/√(ω_L² − β²), is printed beside it. At equal densities the two differ by several
+//! per cent (the inner and outer potential flows slip past each other, so the vorticity layer's
+//! correction is O(√Oh)), and the box's images lengthen the period further.
 //!
-//! | ν of both phases                 | 0.005 (the case) | 0.01          | 0.02          | 0.04          |
-//! |----------------------------------|------------------|---------------|---------------|---------------|
-//! | T / T_ref − 1, R/dx = 25         | +0.17 %          | +1.38 %       | +3.94 %       | +1.79 %       |
-//! | T / T_ref − 1, R/dx = 12.5       | +1.16 %          | +0.47 %       | +1.72 %       | +1.81 %       |
-//! | T / T_Lamb − 1, R/dx = 25        | +7.56 %          | +11.18 %      | +17.76 %      | +20.63 %      |
-//! | β fitted / theory, R/dx = 25     | 0.844 / 0.854    | 1.873 / 1.260 | 2.263 / 1.890 | 3.142 / 2.942 |
-//!
-//! The drop's period follows the viscous mode's over an 8× range of viscosity, where Lamb's
-//! stays put. Sessions 5–9 compared with the viscous mode too; sessions 10–11 compared with
-//! Lamb's, because at the default h = 1.3 dx the fits sat near it — fits of a signal the
-//! spurious currents dominate (below), whose figures said little about the period.
-//!
-//! **Why h = 1.6 dx in the ratio-1 case.** At this low viscosity the drop's spurious currents
-//! (a drop at rest at R/dx = 25: kinetic energy 7e-4, median u_max 0.19 at h = 1.3 dx, 0.10 at
-//! 1.6 dx) stir the mode's coordinate as much as the mode moves it once it has decayed for a
-//! period: at h = 1.3 dx and R/dx = 25 the half-periods between crossings ran 0.214, 0.229,
-//! 0.286, 0.300 and the amplitude grew between the second and third; the fit's residual and
-//! period depended on the start's strain rate a as noise does (fit against Lamb's period; a
-//! larger a is a larger mode, ε ≈ aR/(2ω)):
-//!
-//! | a (h = 1.3 dx, R/dx = 25) | 2       | 3       | 4      | 5      | 6       | 7       |
-//! |---------------------------|---------|---------|--------|--------|---------|---------|
-//! | T / T_Lamb − 1            | +20.2 % | +12.9 % | +8.7 % | +1.1 % | +11.2 % | +11.6 % |
-//! | rms residual of the fit   | 33.8 %  | 36.6 %  | 18.5 % | 10.1 % | 5.3 %   | 3.8 %   |
-//!
-//! The clean fits (a = 6, 7) are 3.2 % and 3.5 % longer than the viscous mode: a drop this
-//! deformed (ε ≈ 0.22–0.25 R) oscillates slower than a linear one (Zrnic & Brenn 2021, JFM
-//! 923 A9: −5 % in frequency at an aspect ratio of 1.5 in 3D). At h = 1.6 dx and a = 3 the
-//! residual is 6.0 %, the half-periods 0.238–0.255 and the swings decay by 0.84, 0.81, 0.79,
-//! 0.71 per half period (the theory: 0.81). Particle shifting (`physics.shifting` 0.1 / 1 at
-//! h = 1.3 dx) also cleans the signal (residual 11.2 % / 8.1 %, T 1.3 % short / 1.8 % long of the
-//! viscous mode at R/dx = 25) but is not used by the atomizer case; a wider kernel is.
+//! The ratio-1 sample runs at h = 1.6 dx: at its low viscosity the spurious currents of the
+//! default 1.3 dx stir the mode's coordinate as much as the mode moves it once it has decayed
+//! for a period, and the fit would read noise.
 //!
 //! **The mode's energy budget.** The check also reports the damping rate each force term
 //! contributes: with q = ½ Σ m (x² − y²) of the liquid about its centre, q̈ = Σ_k Q_k + Σ m
@@ -62,51 +27,12 @@
 //! Q = −k q − 2β q̇ does the work −2β ∫ q̇² dt, so β_k = −∫ Q_k q̇ dt / (2 ∫ q̇² dt). The liquid's
 //! budget is not the drop's at ratio 1 (the gas carries half the mode's inertia and reaches the
 //! liquid only through the pressure), but a surface force that feeds the mode shows as a
-//! negative β. Measured (session 12): at ratio 770, CI size, −0.028 from surface tension
-//! against +0.030 from viscosity, so the drop does not decay (β 0.002 fitted, theory 0.058: net
-//! work of the discrete surface force between round shapes, which a continuum one cannot do;
-//! a non-conservative discrete force or energy released by the band's relaxation, not told
-//! apart yet); at ratio 1, h = 1.6 dx, +0.42 (R/dx = 25) and
-//! −0.16 (R/dx = 12.5) from surface tension against +0.61 / +0.58 from viscosity.
+//! negative β.
 //!
-//! Figures of before, for the record: at ratio 770 (h = 1.3 dx, `sph-solve validate`,
-//! 2026-12-20) the full-resolution fit is T = 8.128, 9.35 % short of the viscous mode (8.40 % of
-//! Lamb's); the drop is stiff, as its static curvature bias says. The scalar curvature of
-//! sessions 6–10 fitted β = 2.44 at ratio 1, R/dx = 25.
-//!
-//! **The ratio-770 drop's growing mode 2 (sessions 7–8: found and fixed).** Until session 8
-//! `validate --only oscillating-droplet-ratio770-2d` fitted T = 11.78 at R/dx = 25 (31.4 %
-//! long; 9.12 % at R/dx = 12.5) because the swings of I_xx − I_yy grew (≈ × 1.5 per
-//! half-period at R/dx = 25) where the theory decays (β = 0.057); a drop at rest grew the mode
-//! from round-off too, and a 3× stiffer liquid (c 2.16 instead of the derived 0.72) grew it
-//! as well. Session 8 split the forces on the mode: from the run (CI size, every 10 steps)
-//! the generalized forces Q = Σ_i F_i·(x_i, −y_i) of the liquid about its centre of mass, one
-//! per force (pressure, viscosity, surface tension), regressed on the shape
-//! q = ½ Σ m (x² − y²) and its rate q̇ over 4-unit windows, Q ≈ −k q − 2β q̇ (rms residual
-//! 2–8 % for the surface force). The surface force had β = −0.08 (it fed the mode; viscosity
-//! +0.026, pressure +0.03) and k = 0.38 where 6σ/(ρR³) = 0.525. The cause was the
-//! density-weighted split of the surface force (all of it on the liquid): with the sum-form
-//! pressure the gas band is then unbalanced, a void of 1.7 dx opens between the phases and
-//! the surface force follows its breathing (the figures are in
-//! [`crate::physics::surface_tension`], step 1). With the equal split the surface force's β
-//! is +0.01, the drop's 0.05–0.09, and the fitted period is 6.48 % short of T_ref at
-//! R/dx = 12.5 and 8.12 % short at R/dx = 25 (T = 8.236, β = 0.078, rms residual 19.8 %):
-//! inside the 10 % bar, and now stiff rather than soft, as the ratio-1 drop's scalar curvature
-//! is (k + k_pressure = 0.63, +20 %; the curvature bias of the static drop). Measured on the
-//! way (CI size, mode-2 β of the surface force / of the drop, k of all forces): renormalized
-//! force gradient with the density split −0.03 / +0.03, 0.61; tensor curvature −0.06 / −0.01,
-//! 0.25; both −0.04 / 0.00, 0.41; both with the equal split −0.02 / 0.00, 0.50 (the right
-//! stiffness but no decay); background pressure 10 instead of 1 with the density split
-//! +0.005 / +0.07 but k 0.88, and 100 k ≈ 2: a background pressure large against σ/R closes
-//! the void but makes the particle lattice an elastic solid. The density-weighted
-//! inter-particle pressure p̃_ij of Hu & Adams (2009), the partner of the density split, was
-//! tried in session 7 and is not kept (the gas's kinetic energy rose 100×).
-//!
-//! So that the void cannot come back unseen, the measurement has a second check, the closure
-//! of the interface at the end of the run ([`interface_gap`]): the median distance from a
-//! liquid band particle to its nearest gas particle, bar 1.25 dx. At CI size it reads 1.06 dx
-//! at ratio 770 and 1.15 dx at ratio 1; the density-weighted split read 1.69 dx, and a
-//! background pressure of 10 with it 1.22 dx.
+//! **Interface closure.** A surface force that is not shared between the phases opens a void
+//! between them, whose breathing feeds the mode. So that such a void cannot pass unseen, the
+//! measurement has a second check at the end of the run ([`interface_gap`]): the median
+//! distance from a liquid band particle to its nearest gas particle, bar 1.25 dx.
 
 use super::normal_mode::{square_lattice_image, DropMode, Fluid};
 use super::{advance, ValidationError};
@@ -122,9 +48,9 @@ use std::time::Instant;
 /// Liquid particles with a gas particle within this many dx make the interface band of
 /// [`interface_gap`].
 const GAP_BAND: Real = 1.8;
-/// The interface-closure bar (in dx): a quarter spacing above the lattice's 1 dx. The closed
-/// interfaces of the oscillating drops measure 1.06–1.15 dx at the end of their runs (both
-/// ratios, both resolutions; 1.02–1.04 dx mid-run), the void of session 8 1.69 dx.
+/// The interface-closure bar (in dx): a quarter spacing above the lattice's 1 dx. Closed
+/// interfaces of the oscillating drops measure 1.02–1.15 dx; a void between the phases reads
+/// about 1.7 dx.
 const GAP_BAR: Real = 1.25;
 
 /// The median, over the liquid particles with a gas particle within [`GAP_BAND`] dx, of the
