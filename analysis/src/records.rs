@@ -1,6 +1,6 @@
-//! Droplet records: one summary per cluster and step (DESIGN.md §6).
+//! Droplet records: one summary per cluster and step (the droplet table of ARCHITECTURE.md).
 //!
-//! Choices the issue leaves open:
+//! Choices made here:
 //! - Per-particle volume is `m/ρ` when both columns exist, otherwise `dx^D`. Mass is `Σ m`,
 //!   otherwise rest density × volume when the file names one, otherwise NaN.
 //! - Centre, velocity and gyration tensor are weighted by mass when `m` exists, else by volume.

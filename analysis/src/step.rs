@@ -15,7 +15,7 @@ use crate::math::{Dim, Periodic, Real};
 use crate::particles::ParticleSet;
 use crate::records::{droplet_records, wall_contact, DropletRecord, RecordParams};
 
-/// Phase numbers of DESIGN.md §2.
+/// Phase numbers of the H5Part schema (ARCHITECTURE.md).
 pub const PHASE_LIQUID: u8 = 1;
 pub const PHASE_WALL: u8 = 2;
 

@@ -1,6 +1,6 @@
 //! `sph-h5part`: the H5Part particle file format, shared by every crate of the suite.
 //!
-//! Owns the on-disk layout of DESIGN.md §2 — one group `Step#N` per output step holding 1-D
+//! Owns the on-disk layout (ARCHITECTURE.md) — one group `Step#N` per output step holding 1-D
 //! datasets of equal length, one per particle attribute, with `TimeValue` and `Step` step
 //! attributes and case metadata as file attributes — and the streaming access that lets a
 //! desktop post-process steps larger than its memory. It does not know what the attributes

@@ -6,7 +6,7 @@
 //! memory order of a long run; the sorted configurations restore cell order at the first
 //! compaction, the unsorted one keeps the scattered order, which is the ablation.
 //!
-//! The `two-phase` line (issue 4 item 8) times the default configuration on the same box holding
+//! The `two-phase` line times the default configuration on the same box holding
 //! a liquid slab (the middle third along the last axis) in gas, with the seed paper's Table I
 //! fluids (air 1 kg/m³ and 1.8e-5 Pa s, liquid 770 kg/m³ and 1.56e-3 Pa s, σ = 0.0275 N/m), so
 //! it adds the multiphase density and pressure, the colour gradients, curvature and CSF passes of

@@ -1,5 +1,5 @@
 //! Ghost particles in the halo cells. Periodic axes are served by shifted images of the owned
-//! particles in the first and last interior cell layer; MPI halos (issue 5) append their
+//! particles in the first and last interior cell layer; MPI halos append their
 //! received copies to the same region the same way, so the pair loop treats every ghost alike.
 //!
 //! Axes are processed one after another and images of images are made along later axes, which

@@ -1,8 +1,8 @@
 //! The particle state as a structure of arrays, and the per-phase property table.
 //!
 //! Indices `0..n_real` are the particles this rank owns; `n_real..len()` are ghost particles
-//! (periodic images now, MPI halo copies later), rebuilt every step and never written out.
-//! Phase indices follow DESIGN.md §2: 0 gas, 1 liquid, 2 wall, further phases from 3 on.
+//! (periodic images and MPI halo copies), rebuilt every step and never written out. Phase indices
+//! follow the H5Part schema (ARCHITECTURE.md): 0 gas, 1 liquid, 2 wall, further phases from 3 on.
 
 use crate::math::{Real, Vector};
 

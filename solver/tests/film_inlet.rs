@@ -4,15 +4,13 @@
 //! particles). The bar: the liquid within two dx past the inlet face moves with the inlet
 //! profile to within 10 % of the mean film speed (rms of |v − u_in|), with no liquid flowing
 //! back towards the buffer faster than that same 10 % (a sample with v_x < −0.1 × the mean
-//! speed). The tolerance is there because of the wall row, whose inlet speed is 0.22 m/s: with
-//! the tensor curvature (session 11) one of the 1041 samples, a wall-row particle 1.7 dx past
-//! the face at t = 1.1e-4 s, stalled at v_x = −0.0065 m/s (1 % of the mean speed), a stall in
-//! the noise the rms bar allows, not the reverse flow this guards against. Without the
-//! relaxation zone (`relaxation_length = 0`) the same run
-//! must miss that bar, so the test shows the defect the zone removes (the liquid next to the
-//! face rings with the film's acoustic noise; in the coarse atomizer it was pulled back onto
-//! the buffer's wall row and blew the run up at t = 6.6e-4 s). Mass stays balanced exactly
-//! either way.
+//! speed). The tolerance is there because of the wall row, whose inlet speed is 0.22 m/s: a
+//! wall-row particle past the face may stall (|v_x| ~ 1 % of the mean speed), a stall in the
+//! noise the rms bar allows, not the reverse flow this guards against. Without the relaxation
+//! zone (`relaxation_length = 0`) the same run must miss that bar, so the test shows the defect
+//! the zone removes: the liquid next to the face rings with the film's acoustic noise, and in
+//! the full atomizer it is pulled onto the buffer's wall row until the run blows up
+//! (docs/physics/open-boundaries.md). Mass stays balanced exactly either way.
 
 use sph_solver::boundaries::Profile;
 use sph_solver::case::Case;

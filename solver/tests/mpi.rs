@@ -3,7 +3,7 @@
 //! merge to the same file, and a failing rank that ends the job instead of hanging it.
 //!
 //! The reference is the serial run (one rank takes the serial driver, no MPI message at all), so
-//! the parallel layer is checked against the code path without it. Tolerance (issue 5): 1e-9
+//! the parallel layer is checked against the code path without it. Tolerance: 1e-9
 //! relative to the largest magnitude of each field after 20 steps.
 
 mod common;

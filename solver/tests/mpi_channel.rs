@@ -1,10 +1,10 @@
 //! Inlets and outlets across ranks: the channel sample (`samples/channel-inlet-outlet-2d.toml`)
-//! under `mpirun -n 1/2/4 --oversubscribe` for 300 steps, long enough that buffer particles
-//! cross the inlet face and spawn new ones and particles leave through the outlet. The states
-//! match the serial run particle by particle (matched by id, so the spawned particles must get
-//! the same ids on every rank count; 1e-9 relative to each field's largest magnitude, the bar of
-//! issue 5), the step attributes carry the in/out counts and masses summed over the ranks (equal
-//! for every rank count), and mass(t) = mass(0) + in − out holds to round-off in every run.
+//! under `mpirun -n 1/2/4 --oversubscribe` for 300 steps, long enough that buffer particles cross
+//! the inlet face and spawn new ones and particles leave through the outlet. The states match the
+//! serial run particle by particle (matched by id, so the spawned particles must get the same ids
+//! on every rank count; 1e-9 relative to each field's largest magnitude, the bar of the MPI tests),
+//! the step attributes carry the in/out counts and masses summed over the ranks (equal for every
+//! rank count), and mass(t) = mass(0) + in − out holds to round-off in every run.
 
 mod common;
 

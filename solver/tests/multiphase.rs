@@ -1,7 +1,7 @@
-//! The multiphase validation cases of issue 4 at CI size (the full-resolution runs are
-//! `sph-solve validate`). Tolerances are the issue's acceptance bars; the spurious-current
-//! capillary number is a goal (< 1e-3) the issue asks to report, so the static-droplet tests
-//! print it and assert only the Laplace jump.
+//! The multiphase validation cases at CI size (the full-resolution runs are `sph-solve validate`).
+//! Tolerances are the acceptance bars of the validation report; the spurious-current capillary
+//! number is a goal (< 1e-3) that is reported, so the static-droplet tests print it and assert only
+//! the Laplace jump.
 
 mod common;
 

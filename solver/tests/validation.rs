@@ -1,5 +1,5 @@
-//! The validation cases of issue 3 at CI size (the full-resolution runs are `sph-solve
-//! validate`, which writes docs/validation/README.md). Tolerances are the issue's bars unless a
+//! The single-phase validation cases at CI size (the full-resolution runs are `sph-solve
+//! validate`, which writes docs/validation/README.md). Tolerances are the report's bars unless a
 //! test's doc comment justifies another at CI size.
 
 use sph_solver::validation::cases::{

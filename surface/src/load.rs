@@ -55,7 +55,7 @@ fn phase_id(reader: &Reader, phase: &Phase) -> Result<u8> {
         Some(v) => v.as_strs().map(|s| s.to_vec()).unwrap_or_default(),
         None => Vec::new(),
     };
-    // The file's own names first (e.g. "water"), then the suite's convention (DESIGN.md §2).
+    // The file's own names first (e.g. "water"), then the suite's convention (ARCHITECTURE.md).
     let conventional = ["gas", "liquid", "wall"];
     names
         .iter()

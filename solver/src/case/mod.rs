@@ -1,10 +1,11 @@
 //! Case files (TOML): the description of a run, parsed with unknown keys rejected and checked
 //! for consistency; every error names the file and the key.
 //!
-//! Choices the issue leaves open, documented here:
-//! - Phases are `[[phase]]` tables with a `kind` (`liquid` or `gas`). Phase indices follow
-//!   DESIGN.md §2: the first gas is 0, the first liquid 1, walls are 2, further phases 3, 4, …
-//!   in declaration order; unused slots are named `unused` in the file's phase table.
+//! Choices made here:
+//! - Phases are `[[phase]]` tables with a `kind` (`liquid` or `gas`). Phase indices follow the
+//!   H5Part schema (ARCHITECTURE.md): the first gas is 0, the first liquid 1, walls are 2, further
+//!   phases 3, 4, … in declaration order; unused slots are named `unused` in the file's phase
+//!   table.
 //! - The sound speed of a phase, unless given, is c = max(10 U, 10 √(2 |g⊥| H), η/(ρ₀ h)):
 //!   U the larger of `physics.reference_velocity` and the largest initial speed, g⊥ the body
 //!   acceleration on the non-periodic axes and H the fluid's extent along it (hydrostatic and

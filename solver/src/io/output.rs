@@ -1,5 +1,5 @@
 //! The output series of a run: one H5Part file `<case name>.h5part` in the output directory,
-//! with the file attributes of DESIGN.md §2, growing one complete step at a time.
+//! with the file attributes of ARCHITECTURE.md, growing one complete step at a time.
 
 use super::fields::{real_fields, ID_FIELD, PHASE_FIELD};
 use super::IoError;

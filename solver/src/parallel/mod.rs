@@ -1,4 +1,4 @@
-//! The MPI layer of the solver (DESIGN.md §4, issue 5): Cartesian domain decomposition
+//! The MPI layer of the solver: Cartesian domain decomposition
 //! ([`decomp`]), migration, halo and ghost refresh ([`exchange`]), parallel output pieces and
 //! their manifest ([`pieces`]) and the parallel run loop with restart on any rank count
 //! ([`run`]), and the scaling benchmark ([`bench`](mod@bench)).

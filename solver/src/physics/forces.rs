@@ -1,8 +1,10 @@
-//! Hu & Adams (2006) momentum equation with the harmonic-mean inter-particle viscosity:
-//! m_i dv_i/dt = Σ_j [ −(p_i/σ_i² + p_j/σ_j²) W'_ij e_ij + η̄_ij (1/σ_i² + 1/σ_j²) W'_ij v_ij / r_ij ]
-//! (+ surface tension in issue 4) + m_i g. With F = W'/r both terms are F times a vector, so the
-//! loop needs no division; each pair is evaluated once and applied ± when symmetric. The kernel
-//! gradient is normalized by the lattice moment M (see [`crate::kernel::lattice_gradient_moment`]).
+//! Hu & Adams (2006) momentum equation with the harmonic-mean inter-particle viscosity
+//! (docs/physics/momentum.md):
+//! m_i dv_i/dt = Σ_j [ −(p_i/σ_i² + p_j/σ_j²) W'_ij e_ij
+//!                     + η̄_ij (1/σ_i² + 1/σ_j²) W'_ij v_ij / r_ij ] + F_st,i + m_i g.
+//! With F = W'/r both terms are F times a vector, so the loop needs no division; each pair is
+//! evaluated once and applied ± when symmetric. The kernel gradient is normalized by the
+//! lattice moment M (see [`crate::kernel::lattice_gradient_moment`]).
 
 use crate::kernel::Kernel;
 use crate::math::{norm2, sub, Real, Vector};

@@ -1,4 +1,4 @@
-//! The physics passes of a step (DESIGN.md §3), each a loop over the pair lists or the particles:
+//! The physics passes of a step (docs/physics/), each a loop over the pair lists or the particles:
 //! number density ([`density`]), equation of state ([`eos`]), the generalized wall boundary
 //! condition ([`walls`]), momentum ([`forces`]), the particle shifting that keeps the
 //! distribution regular ([`shifting`]), surface tension and wetting ([`surface_tension`]), the

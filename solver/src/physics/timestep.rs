@@ -1,10 +1,10 @@
 //! Adaptive time step: Δt = min(C_cfl h/(c_max + |v|_max), C_visc ρ₀ h²/η, C_g √(h/|g|),
-//! C_st √(ρ h³/(2πσ))). The surface-tension limit is inactive until phases carry σ (issue 4).
+//! C_st √(ρ h³/(2πσ))). The surface-tension limit is inactive unless some phase pair has σ.
 
 use crate::math::Real;
 use crate::particles::PhaseTable;
 
-/// The Δt factors of the case (DESIGN.md §3 defaults 0.25, 0.125, 0.25, 0.25).
+/// The Δt factors of the case (defaults 0.25, 0.125, 0.25, 0.25).
 #[derive(Clone, Copy, Debug)]
 pub struct TimeStepFactors {
     pub cfl: Real,

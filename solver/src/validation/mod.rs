@@ -1,4 +1,4 @@
-//! Validation cases against analytic solutions and experiments (issue 3 §6–7).
+//! Validation cases against analytic solutions and experiments.
 //!
 //! Each case is a function from a [`Case`] (a sample file, possibly at another dx) to a
 //! [`Measurement`]: the checks with their acceptance bars and the curves to plot. The tests run

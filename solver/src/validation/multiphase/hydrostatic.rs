@@ -1,4 +1,4 @@
-//! The two-phase hydrostatic tank at density ratio 770 (issue 4 §6): the flat interface must
+//! The two-phase hydrostatic tank at density ratio 770: the flat interface must
 //! not drift by more than 0.1 dx and no particle may enter the walls.
 
 use super::*;

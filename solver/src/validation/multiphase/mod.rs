@@ -1,8 +1,8 @@
-//! Validation cases of the multiphase physics (issue 4 §6): static droplet (Laplace jump,
-//! spurious currents), square droplet relaxing to a circle, oscillating droplet (the mode-2
-//! period: Lamb's, with its viscous correction), drop on a wall relaxing to its static contact angle, the permeable channel
-//! (mass balance, outlet profile), and the two-phase hydrostatic tank at density ratio 770
-//! (interface drift, wall penetration).
+//! Validation cases of the multiphase physics: static droplet (Laplace jump, spurious
+//! currents), square droplet relaxing to a circle, oscillating droplet (the mode-2 period
+//! against the linear viscous mode), drop on a wall relaxing to its static contact angle, the
+//! permeable channel (mass balance, outlet profile), and the two-phase hydrostatic tank at
+//! density ratio 770 (interface drift, wall penetration). The models: docs/physics/.
 
 use super::cases::ValidationError;
 use super::{Check, Measurement, Plot, Series, Unit};
@@ -98,13 +98,10 @@ fn max_fluid_speed<const D: usize>(sim: &Sim<D>) -> Real {
 /// The jump is the mean over every step of the second half of the run, so the run must be long
 /// enough for the jump to settle. The drop starts at the background pressure; in 2D (R = 0.25,
 /// η = 0.05, viscous time ρR²/η = 1.25, R/dx = 12.5) the jump builds up over t ≈ 1.5,
-/// overshoots to 1.11 × σ/R at t ≈ 2.5 and settles within ±5 % from t ≈ 4; in 3D
-/// (R/dx = 7.5) it reaches 2σ/R by t ≈ 0.05, swings by ±20 % until t ≈ 1 and creeps up to
-/// 1.08 × 2σ/R by t = 2.4. On top of it the drop's and box's acoustic modes swing the one-step
-/// reading with a s.d. of ≈ 0.2 × the jump (session 5); an end-of-run instant (what this check
-/// read before) can land anywhere in the swing and, in a run to t = 1, on the build-up (2D,
-/// R/dx = 12.5: +2.85 % at t = 1 against a settled mean of +14.7 % over t = 4–8 with the
-/// scalar curvature of before). The samples run to t = 8 (2D) and t = 2.4 (3D).
+/// overshoots at t ≈ 2.5 and settles within ±5 % from t ≈ 4; in 3D (R/dx = 7.5) it reaches
+/// 2σ/R by t ≈ 0.05 and swings by ±20 % until t ≈ 1. On top of it the drop's and box's acoustic
+/// modes swing the one-step reading with a s.d. of ≈ 0.2 × the jump, so a single end-of-run
+/// instant can land anywhere in the swing. The samples run to t = 8 (2D) and t = 2.4 (3D).
 ///
 /// Plots: the pressure against the distance from the liquid centre (bins of dx/2, relative to
 /// the outside mean, averaged over the samples of the second half) with the Laplace step; the
@@ -627,10 +624,8 @@ pub fn contact_angle_of(sim: &Sim<2>, wall_y: Real) -> Real {
 /// readings ([`contact_angle_of`], every output interval of the case) over the second half of
 /// the run. At R/dx = 12.5 (η = 0.2) the drop reaches the imposed angle by t ≈ 1.5 and then
 /// drifts about it by ±2–3°, with now and then a jump of 10–16° that relaxes over about a
-/// time unit (60° → 73° at t = 4, 90° → 105° at t = 6.9, 120° → 105° at t = 11.2; their
-/// cause is not looked into), so one end-of-run reading (what this check read before, at
-/// t = 1.5) is a point of a transient. Means over t ∈ [6, 12] at CI size: 59.4°, 89.5°,
-/// 117.4° (over t ∈ [3, 6]: 64.7°, 90.6°, 118.7°). The sample runs to t = 12.
+/// time unit, so a single end-of-run reading is a point of a transient. The sample runs to
+/// t = 12.
 pub fn contact_angle(case: &Case, angle: Real) -> Result<Measurement, ValidationError> {
     let t0 = Instant::now();
     let mut case = case.clone();
