@@ -41,7 +41,7 @@ pub(crate) const CANDIDATE_SLACK: Real = 1e-9;
 /// Consecutive (Morton-sorted) particles that share one kd-tree query: the query sphere is
 /// their bounding sphere grown by the link length, and the candidates are then tested against
 /// each member. Eight members keep the sphere small while dividing the traversals by eight
-/// (sixteen or 32, or one query per 64 screened per group, measured no cheaper).
+/// (larger groups grow every query sphere by more than they save in traversals).
 const GROUP_LEN: u32 = 8;
 
 /// Borrowed positions, structure of arrays. `z` is ignored (and may be empty) in 2D.

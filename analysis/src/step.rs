@@ -1,6 +1,6 @@
 //! From one H5Part step to droplet records: streaming phase filter, labelling, records.
 //!
-//! Memory (the rule): the `phase` column is streamed in chunks into one boolean mask of
+//! Memory: the `phase` column is streamed in chunks into one boolean mask of
 //! the full length; positions, velocities, masses, densities and ids are read only for the
 //! selected particles (`read_masked`), so memory is O(N bytes for the mask + selection + chunk).
 //! Wall particles are streamed in chunks too and only those within the link length of the

@@ -1,5 +1,5 @@
 //! The search grid: cells of edge ≥ cut-off over the domain box, plus one halo layer of cells
-//! on every side that holds ghost particles (periodic images now, MPI halo particles later).
+//! on every side that holds ghost particles (periodic images and MPI halo particles).
 //!
 //! Cell coordinates run 0..=n+1 per axis: 0 and n+1 are halo cells, 1..=n interior. Because a
 //! cell is at least one cut-off wide, every neighbour of a particle lies in its own cell or one

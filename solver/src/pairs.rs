@@ -10,17 +10,12 @@
 //! - The default build (cube-centred, symmetric) runs on half cells of the search grid, walked
 //!   as contiguous rows along x ([`build_pairs_with`]), and can hand each pair to a
 //!   [`PairSink`] as it is found: the solver sums σ there ([`DensitySink`]), so the density needs
-//!   no pass of its own. Each particle skips the parts of its rows beyond the cut-off. Measured
-//!   with callgrind on `sph-solve bench --quick --only two-phase --dim 3` (24³, 12 force
-//!   evaluations): candidates tested 5.4e7 → 1.8e7 for 7.2e6 pairs; pair build + density
-//!   2.06e9 → 1.34e9 instructions (cell-pair build → half-cell rows with fused σ 1.50e9 →
-//!   trimmed rows 1.34e9).
+//!   no pass of its own. Each particle skips the parts of its rows beyond the cut-off, which
+//!   cuts the candidates tested to about 2.5 per stored pair.
 //! - Sinks see the pairs in runs of one first particle ([`PairSink::start_run`]), so σ_i (and
 //!   the interface sink's phase of i) stay in registers over a run; the distances of a
 //!   candidate range are computed in a loop of their own, which vectorizes, before the
-//!   branch-free compaction; the trimming of a row's ends is two comparisons per end instead of
-//!   a loop. With the runs recorded and the interface sink added (1.34e9 → 1.48e9), these bring
-//!   the build back to 1.42e9 (same benchmark, σ bitwise unchanged).
+//!   branch-free compaction; the trimming of a row's ends is two comparisons per end.
 //!
 //! Two lists come out: `fluid` (pairs with at least one owned fluid particle: density and forces)
 //! and `wall` (`[wall, fluid]` with an owned wall particle: the wall boundary condition).

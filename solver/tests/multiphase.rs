@@ -102,7 +102,7 @@ fn channel_inlet_outlet_profile_and_mass_balance() {
     assert_passed(&channel_inlet_outlet(&case).unwrap());
 }
 
-/// CI size R/dx = 7.5 (27 000 particles, run to t = 2.4, ~3 min); the 10 % bar for the
+/// CI size R/dx = 7.5 (27 000 particles, run to t = 2.4, ~3 min); the 10 % bar for the
 /// 3D Laplace jump 2σ/R: the mean over t ∈ [1.2, 2.4] is +5.98 %.
 #[test]
 fn static_droplet_3d_laplace_jump() {

@@ -23,7 +23,7 @@ fn switches_give_the_same_state_after_ten_steps() {
 }
 
 /// CI size dx = 0.02 m (5 000 water particles; the full size of `sph-solve validate` is
-/// dx = 0.01 m), the 5 % bar. At dx = 0.04 m the blunt front lags the experiment by
+/// dx = 0.01 m), the 5 % bar. At dx = 0.04 m the blunt front lags the experiment by
 /// 6.7 %: 25 particles across the column do not resolve the thin surge tip.
 #[test]
 fn dambreak_front_matches_the_experiment() {
@@ -31,7 +31,7 @@ fn dambreak_front_matches_the_experiment() {
     assert_passed(&dambreak(&case, 0.05).unwrap());
 }
 
-/// The sample's own resolution (dx = 0.02 m, 50 layers), the bars. Coarser tanks miss
+/// The sample's own resolution (dx = 0.02 m, 50 layers), the report's bars. Coarser tanks miss
 /// the pressure bar (2.2 % at dx = 0.025 m, 4 % at 0.05 m): the largest error sits where the
 /// side walls meet the free surface, whose unresolved band is a larger share of the depth.
 #[test]
@@ -40,7 +40,7 @@ fn hydrostatic_tank_pressure_and_rest() {
     assert_passed(&hydrostatic(&case).unwrap());
 }
 
-/// CI size H/20 (20 particles across the gap); the 2 % bar holds at this size.
+/// CI size H/20 (20 particles across the gap); the 2 % bar holds at this size.
 #[test]
 fn poiseuille_profile_matches_the_parabola() {
     let case = sample("poiseuille-2d", Some(5e-5)).unwrap();

@@ -25,8 +25,8 @@
 //!    in the gas (cavities meeting at the particle) and all of them go. Cutting can expose a
 //!    new pinch nearby, so this repeats until none is left, at most [`MAX_ROUNDS`] rounds
 //!    ([`Repair::remaining`] reports any left; none in the benchmark clouds or tests). The
-//!    repair only ever discards tetrahedra, so it cannot cycle (filling the gas pinches instead
-//!    was tried: cuts and fills undid each other). At the recommended α = 1.5 dx no pinched
+//!    repair only ever discards tetrahedra, so it cannot cycle (filling the gas pinches as well
+//!    would let cuts and fills undo each other). At the recommended α = 1.5 dx no pinched
 //!    particle occurs in the benchmark or solver clouds; on a ligament riddled with cavities
 //!    (α = 1 dx, jitter 0.45 dx) the gas pinches cost 13 % of its volume. The 2D α-shape cuts
 //!    its pinched vertices by the same rule ([`crate::alpha2`]; in 2D every pinch has two

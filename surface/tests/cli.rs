@@ -103,7 +103,7 @@ fn alpha_iso_check_and_compare_on_a_real_file() {
         let v: Vec<&str> = py.split_whitespace().collect();
         assert_eq!((v[1], v[2]), ("True", "True"), "{py}");
         let vol: f64 = v[3].parse().unwrap();
-        // The reference for a lattice ball: 4/3 π (R_eff − dx/2)³, R_eff from N.
+        // The reference volume of a lattice ball: 4/3 π (R_eff − dx/2)³, R_eff from N.
         let n = clouds::ball(6.0, 1.0, 0.0, 0, [0.0; 3]).len() as f64;
         let r_eff = (3.0 * n / (4.0 * std::f64::consts::PI)).cbrt() * dx;
         let ball = 4.0 / 3.0 * std::f64::consts::PI * (r_eff - dx / 2.0).powi(3);

@@ -30,7 +30,7 @@
 //! Inlet and outlet buffers are at least two cut-offs long in the flow direction
 //! ([`crate::boundaries`] says why); an inlet's length is a whole number of dx.
 //!
-//! Choices the issue leaves open:
+//! Choices made here:
 //! - With exactly two fluid phases and one `[[wetting]]` entry, the other phase gets the
 //!   supplementary angle 180° − θ (the same contact line seen from the other side). A phase
 //!   without an angle keeps its uncorrected interface normal at walls.
@@ -40,7 +40,7 @@
 //!   reasonably): c ≥ 10 × that keeps the Laplace pressure σ/L a ≤ 1 % density change of that
 //!   phase. Each phase needs it: the CSF jump sits in the heavy phase, but the light phase next
 //!   to the interface must carry the pressure of the heavy one; with the heavy phase's (much
-//!   lower) scale the gas was squeezed around a 770:1 droplet and its mode-2 period came out
+//!   lower) scale the gas is squeezed around a 770:1 droplet and its mode-2 period comes out
 //!   26 % (dx = R/12.5) to 49 % (R/25) long.
 
 // `!(x > 0.0)` is deliberate in value checks: it also rejects NaN.

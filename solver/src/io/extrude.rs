@@ -1,7 +1,7 @@
 //! `sph-solve extrude`: a 2D state → a 3D slab periodic in z (the seed paper's workflow for the
 //! 3D atomizer: establish the flow in 2D, extrude, continue in 3D).
 //!
-//! Choices (the issue leaves them open):
+//! Choices made here:
 //! - The slab holds `nz = depth / dx` layers at z = (k + ½) dx, k = 0..nz (depth must be a
 //!   multiple of dx so the layers tile the periodic axis), layer-major: rows k·N..(k+1)·N are
 //!   the 2D step's rows in their order.

@@ -3,7 +3,7 @@
 //! does not need (in the two-phase benchmark box ≈ 90 % of them).
 //!
 //! The criteria are those of the passes' own rejection tests, so walking the gathered lists
-//! visits exactly the pairs that did work before, in the same order (bitwise the same sums):
+//! visits exactly the working pairs of a whole-list walk, in its order (bitwise the same sums):
 //! - **cross-phase pairs** (`phase[i] != phase[j]`: fluid–fluid across an interface, and
 //!   fluid–wall): the colour gradients (step 1 of the surface-tension scheme). Gathered during
 //!   the pair build by [`CrossPhaseSink`], with the list order of the build;
@@ -16,13 +16,12 @@
 //!   flag on both sides (an unresolved particle has κ = 0, and a ghost's flag follows from the
 //!   unit normal of its source or owner, which carries its κ).
 //!
-//! Measured with callgrind on `sph-solve bench --quick --only two-phase --dim 3` (24³, 12
-//! evaluations; per evaluation 603 000 fluid pairs, 47 000 cross-phase, 62 000 band): the
-//! surface-tension pass 6.43e8 → 3.64e8 instructions; the sink costs the build ≈ 4.5e7.
+//! The sink costs the build a few per cent and saves the surface-tension passes nearly half
+//! their work in the two-phase benchmark box.
 //!
 //! Lists that were not gathered for the current pair list (a [`InterfacePairs`] fresh from
 //! `Default`, or [`InterfacePairs::use_whole_list`]) make every pass walk the whole fluid list,
-//! the old path, which the tests run as the slow twin.
+//! which the tests run as the slow twin.
 
 use super::{PairList, PairSink};
 use crate::math::Real;
@@ -47,7 +46,7 @@ impl InterfacePairs {
         self.gathered = true;
     }
 
-    /// Make the passes walk the whole fluid list (the old path).
+    /// Make the passes walk the whole fluid list (the slow twin).
     pub fn use_whole_list(&mut self) {
         self.gathered = false;
     }

@@ -2,7 +2,7 @@
 //! positions shared by all ranks, so every sub-domain is the tensor product of one interval per
 //! axis and the owner of a point is found by one binary search per axis.
 //!
-//! Choices (the issue leaves them open):
+//! Choices made here:
 //! - The process grid minimizes the surface of a sub-domain (the halo volume) among the
 //!   factorizations of the rank count whose sub-domains are at least one cut-off wide; the case
 //!   may prescribe it (`parallel.process_grid`).

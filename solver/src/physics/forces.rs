@@ -52,10 +52,8 @@ impl<const D: usize> Default for ForceFactors<D> {
 /// What the pair loop reads of one particle: position, velocity, p/σ² and 1/σ² (64 bytes in
 /// 3D, one cache line). The loop gathers two particles per pair at random-ish offsets; from
 /// separate arrays that is four or five cache lines and as many bounds checks per particle, from
-/// the record one (callgrind, `sph-solve bench --quick --only two-phase --dim 3`: the force
-/// pass 7.59e8 → 7.01e8 instructions, and fewer cache lines touched, which the instruction
-/// count does not show). The arithmetic is unchanged, so the forces are bitwise those of the
-/// separate arrays.
+/// the record one. The arithmetic is the same, so the forces are bitwise those of the separate
+/// arrays.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub struct ForceInput<const D: usize> {
@@ -97,7 +95,7 @@ impl<const D: usize> ForceFactors<D> {
 }
 
 /// Add the pair forces of `fluid` to `force` pair by pair in list order: the slow, obviously
-/// correct twin of [`add_pair_forces`] (and the step's old path,
+/// correct twin of [`add_pair_forces`] (and the step's slow twin,
 /// [`crate::sim::Simulation::whole_list_passes`]).
 #[allow(clippy::too_many_arguments)]
 pub fn pair_forces<const D: usize, K: Kernel<D>>(
@@ -158,8 +156,6 @@ fn pair_force<const D: usize, K: Kernel<D>>(
 /// is loaded at the start and stored at the end), instead of being loaded and updated in
 /// memory for every pair. No other pair of the run touches `force[i]` (j ≠ i), so the
 /// additions happen in the same order as in [`pair_forces`] and the forces are bitwise equal.
-/// Measured with callgrind on `sph-solve bench --quick --only two-phase --dim 3` (24³, 12
-/// force evaluations): the pair loop 7.09e8 → 5.65e8 instructions.
 #[allow(clippy::too_many_arguments)]
 pub fn add_pair_forces<const D: usize, K: Kernel<D>>(
     kernel: &K,

@@ -1,5 +1,5 @@
 //! The validation cases. Each takes the case to run (a sample at the wanted dx) and returns the
-//! measured errors with the acceptance bars.
+//! measured errors with their acceptance bars.
 
 use super::{dambreak_reference, Check, Measurement, Plot, Series, Unit};
 use crate::case::{Case, CaseError};

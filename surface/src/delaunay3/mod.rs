@@ -7,7 +7,7 @@
 //! search with the perturbed in-sphere test, and refilled by a star of new tetrahedra whose
 //! mutual faces are linked through a small hash table keyed by the cavity-boundary edge.
 //!
-//! Choices the issue leaves open:
+//! Choices made here:
 //! - Unboundedness is handled by an enclosing super-tetrahedron (four extra vertices far
 //!   outside the points, indices `n..n+4`) instead of a vertex at infinity. The result is the
 //!   exact (perturbed) Delaunay triangulation of the points plus those four; every tetrahedron
