@@ -8,7 +8,7 @@ use rand::seq::SliceRandom;
 use rand::SeedableRng;
 
 /// Bits per axis of the Hilbert key (3 × 16 = 48 bits). The key costs time linear in the bits
-/// (it was 3 % of a triangulation at 21); 2^16 cells per axis resolve 10⁷-particle clouds to a
+/// (3 % of a triangulation at 21 bits); 2^16 cells per axis resolve 10⁷-particle clouds to a
 /// few hundredths of their spacing, far finer than the ordering needs.
 const BITS: u32 = 16;
 /// Rounds smaller than this are merged into the first one.
