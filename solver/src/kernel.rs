@@ -1,5 +1,5 @@
 //! Smoothing kernels, chosen as a type parameter of the solver (never a run-time branch inside
-//! the pair loop).
+//! the pair loop); their formulas, defaults and the lattice normalization: docs/physics/kernels.md.
 //!
 //! Both kernels are normalized in `D` dimensions. The pair loops need `W(r)` (density) and
 //! `F(r) = W'(r) / r` (forces: `∇W = F(r) r_ij`, and the viscous term `W' v_ij / r = F v_ij`), so

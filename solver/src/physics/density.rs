@@ -1,4 +1,5 @@
-//! Hu & Adams (2006) number density σ_i = Σ_j W_ij, self included.
+//! Hu & Adams (2006) number density σ_i = Σ_j W_ij, self included
+//! (docs/physics/density-and-eos.md).
 //!
 //! The solver sums σ while it builds the pairs ([`crate::pairs::DensitySink`]); this separate
 //! pass over a finished list is the twin the tests compare that with.

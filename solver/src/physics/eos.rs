@@ -1,4 +1,5 @@
-//! Tait equation of state per phase with a shared background pressure.
+//! Tait equation of state per phase with a shared background pressure
+//! (docs/physics/density-and-eos.md).
 
 use crate::math::Real;
 use crate::particles::{Phase, PhaseTable};

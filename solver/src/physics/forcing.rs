@@ -1,50 +1,30 @@
 //! Mean-velocity forcing: hold the mass-mean velocity of one phase (the *driven* phase, e.g. the
 //! gas) at a target, optionally relative to the mass-mean velocity of another (the *reference*
-//! phase, e.g. the liquid), and optionally follow the reference phase in a co-moving frame.
+//! phase, e.g. the liquid), and optionally follow the reference phase in a co-moving frame. The
+//! model, its reasons and its properties: docs/physics/forcing.md.
 //!
-//! Why: a drop impulsively exposed to a gas stream in a periodic box (the bag-breakup sample)
-//! accelerates with the gas, because the box's total momentum is conserved: at density ratio 10
-//! the Weber number of the relative speed fell from 20 to ≈ 11 by t = 2 D/U and 3.5 by t = 7,
-//! below the bag regime, and no bag formed. A wind tunnel keeps the relative speed because the
-//! drop is ~770 times denser than the air and the tunnel supplies momentum. This module supplies
-//! it as the constant-flow-rate forcing of periodic channel DNS does: each step, after the pair
-//! forces, a uniform acceleration `b_driven` is added to every particle of the driven phase, so
-//! that the driven phase's mean acceleration relative to the reference phase is exactly
-//! cancelled (the drag the phases exchange) plus a relaxation of the remaining error:
+//! Each step, after the pair forces, a uniform acceleration `b_driven` is added to every
+//! particle of the driven phase, so that the driven phase's mean acceleration relative to the
+//! reference phase is exactly cancelled (the drag the phases exchange) plus a relaxation of the
+//! remaining error:
 //!
 //! ```text
 //! b_driven = −(A_d − A_r) + (U − (V_d − V_r)) / τ
 //! ```
 //!
-//! with V_p, A_p the mass-mean velocity and acceleration of phase p (sums over all MPI ranks, one
-//! allreduce of 4D + 2 numbers per step), U the target, τ = `relaxation_steps` × Δt (the
-//! relaxation is off in the force evaluation of a fresh start, which has no Δt). Without a
-//! reference phase V_r = A_r = 0 (the channel-flow case: a fixed flow rate).
+//! with V_p, A_p the mass-mean velocity and acceleration of phase p over the owned fluid
+//! particles (sums over all MPI ranks, one allreduce of 4D + 2 numbers per step), U the target,
+//! τ = `relaxation_steps` × Δt (the relaxation is off in the force evaluation of a fresh start,
+//! which has no Δt). Without a reference phase V_r = A_r = 0 (a channel at a fixed flow rate).
 //!
 //! With `frame = "reference"` every fluid particle also gets the uniform acceleration
 //! `b_frame = −A_r − V_r / τ`, the fictitious force of a frame that moves with the reference
-//! phase's centre of mass, so the drop stays in the box's middle (its wake does not wrap onto it
-//! as soon) and the stored velocities are relative to it. In a fully periodic box without walls
-//! or permeable boundaries this is exact: pair forces depend only on relative positions and
-//! velocities, so adding the same acceleration to every particle moves the whole solution
-//! rigidly (x_i + ½ b t², v_i + b t); the case check requires that box.
+//! phase's centre of mass; exact in a fully periodic box without walls or permeable boundaries,
+//! which the case check requires.
 //!
-//! Choices, documented:
-//! - The controlled velocities are mass means over the owned fluid particles of each phase (the
-//!   momentum of the phase over its mass), which KDK integrates exactly: the forced mean
-//!   accelerations are (U − V_rel)/τ (relative) and −V_r/τ (frame), so once at the target the
-//!   means stay there to round-off, whatever the drag, and an initial error decays by the
-//!   factor 1 − 1/`relaxation_steps` per step.
-//! - The velocities measured are those of the force evaluation (KDK's mid-step velocities); the
-//!   mean accelerations cancel in both half-kicks, so mid-step and end-of-step means agree once
-//!   the error has decayed.
-//! - The forcing is a body force on the driven phase only, like the mean pressure gradient that
-//!   drives a channel, but uniform in the liquid-free gas: a wind tunnel's pressure gradient
-//!   would also push the drop with the buoyancy-like force ρ_g V_drop |dU/dt|, which at density
-//!   ratio 10 is ~10 % of the drop's own inertia; here it is absent.
-//! - The momentum the forcing adds is booked in [`Forcing::impulse`] (∫ F dt with F = M_all
-//!   b_frame + M_d b_driven, integrated with the same half-kicks as the particles), so a test
-//!   can check that the total momentum changes by exactly that.
+//! The momentum the forcing adds is booked in [`Forcing::impulse`] (∫ F dt with F = M_all
+//! b_frame + M_d b_driven, integrated with the same half-kicks as the particles), so a test
+//! can check that the total momentum changes by exactly that.
 
 use crate::math::{Real, Vector};
 use mpi::collective::SystemOperation;

@@ -1,20 +1,14 @@
 //! Particle shifting: the transport-velocity correction of the particle positions that keeps the
-//! particle distribution regular (the zero-order consistency relaxation of SPHinXsys, after
-//! Adami, Hu & Adams 2013, "A transport-velocity formulation for SPH", JCP 241).
+//! particle distribution regular (after Adami, Hu & Adams 2013; the model and its references:
+//! docs/physics/shifting.md).
 //!
 //! Once per step of size Δt, after the forces, every owned fluid particle away from a free
 //! surface moves by
 //! δr_i = −½ C (c_i Δt)² σ_i Σ_j (1/σ_i² + 1/σ_j²) ∇W_ij,
 //! which vanishes on a uniform distribution and pushes particles from crowded towards sparse
-//! regions otherwise. The sum is the Hu & Adams gradient of a unit pressure, so this is the
-//! displacement ½ Δt² a_b that the transport velocity of Adami et al. adds in one step with the
-//! transport pressure p_t = C ρ₀ c² (their choice for the Taylor–Green vortex is C = 1);
-//! SPHinXsys applies the same correction as δr = −2 α h² Σ_j V_j ∇W_ij with α = 0.2 per advection
-//! step. Velocities are not touched, so mass and momentum stay exactly conserved. It lets a
-//! case drop the background pressure from the momentum equation, where it pumps energy into any
-//! disorder of the particles, without the negative pressures then clumping them (the
-//! Taylor–Green vortex). It is not meant for columns compressed by gravity: it also acts on the
-//! physical density gradient of a hydrostatic head and drives a spurious upward drift there.
+//! regions otherwise. Velocities are not touched, so mass and momentum stay exactly conserved.
+//! It is not meant for columns compressed by gravity: it also acts on the physical density
+//! gradient of a hydrostatic head and drives a spurious upward drift there.
 //!
 //! A particle whose number density is below `surface_ratio` × the lattice value has truncated
 //! kernel support (a free surface or a splash); it and every particle within its kernel support

@@ -1,5 +1,6 @@
 //! Adaptive time step: Δt = min(C_cfl h/(c_max + |v|_max), C_visc ρ₀ h²/η, C_g √(h/|g|),
-//! C_st √(ρ h³/(2πσ))). The surface-tension limit is inactive unless some phase pair has σ.
+//! C_st √(ρ h³/(2πσ))). The surface-tension limit is inactive unless some phase pair has σ
+//! (docs/physics/time-integration.md).
 
 use crate::math::Real;
 use crate::particles::PhaseTable;

@@ -1,4 +1,5 @@
-//! Generalized wall boundary condition (Adami, Hu & Adams 2012) for fixed wall particles.
+//! Generalized wall boundary condition (Adami, Hu & Adams 2012) for fixed wall particles; the
+//! model and its reasons: docs/physics/walls.md.
 //!
 //! For wall particle w with fluid neighbours f:
 //! p_w = (Σ_f p_f W_wf + (g − a_w)·Σ_f ρ_f r_wf W_wf) / Σ_f W_wf (a_w = 0, the walls are fixed),

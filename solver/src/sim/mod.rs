@@ -13,6 +13,8 @@
 //!
 //! The state after a step is exactly (x, v, a, m, phase, id, t, step), all of which an output
 //! step stores, so a restart continues bitwise identically.
+//!
+//! The scheme: docs/physics/time-integration.md; the stages in order: ARCHITECTURE.md.
 
 mod diagnose;
 mod terms;
