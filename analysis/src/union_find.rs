@@ -1,6 +1,6 @@
 //! Disjoint-set forest with union by rank and full path compression.
 //!
-//! [`BlockUnionFind`] works on a contiguous index range of the global forest (a mutable slice
+//! `BlockUnionFind` works on a contiguous index range of the global forest (a mutable slice
 //! of its arrays), so threads can union edges inside their own blocks without locks; edges that
 //! leave a block are collected and unioned afterwards in the global forest.
 

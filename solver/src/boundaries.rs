@@ -10,7 +10,7 @@
 //!   becomes an ordinary fluid particle (counted as *in*) and a new buffer particle of the same
 //!   phase and mass is spawned one buffer length upstream (the length is a whole number of dx,
 //!   so the lattice continues seamlessly), with a fresh particle id. Its pressure is
-//!   extrapolated from the fluid of its own phase next to the face (zero gradient, [`face`]).
+//!   extrapolated from the fluid of its own phase next to the face (zero gradient, `face`).
 //! - **Relaxation zone.** Fluid within `relaxation_length` (default: the buffer length) past
 //!   the inlet face, beside the box, gets the extra acceleration w (u_in − v) c / L, with the
 //!   prescribed velocity u_in (profile speed along the flow, zero across it), its phase's sound

@@ -12,7 +12,7 @@
 //! [`case`] (case files, geometry, lattice fill), [`io`] (H5Part output and restart through
 //! `sph-h5part`; 2D → 3D extrusion), [`driver`] (dimension × kernel dispatch, the serial run
 //! loop), [`parallel`] (MPI: decomposition, halos, migration, output pieces, restart on any
-//! rank count, scaling benchmark), [`bench`] and [`validation`].
+//! rank count, scaling benchmark), [`bench`](mod@bench) and [`validation`].
 //!
 //! Entry points: [`driver::run`] and [`driver::init`] (the serial run and `sph-solve init`),
 //! [`driver::simulation_from_case`] for a typed [`sim::Simulation`] on in-memory data (tests,
