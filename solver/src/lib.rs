@@ -1,18 +1,25 @@
 //! `sph-solver`: the weakly compressible multiphase SPH solver of the suite.
 //!
 //! Owns the case files, domain creation, the particle state (structure of arrays), neighbour
-//! search, the physics of DESIGN.md §3 and time integration, and writes its output through
+//! search, the physics of docs/physics/ and time integration, and writes its output through
 //! `sph-h5part`. It does not own surface extraction, droplet analysis or visualization.
 //!
-//! Layers, bottom up: [`math`] (the `Real` type and `D`-vectors, the one numeric seam),
-//! [`kernel`] (kernels as type parameters), [`particles`] (SoA state, phase table), [`grid`],
-//! [`cells`] (cell list, compaction in cell order), [`halo`] (ghosts), [`pairs`] (pair lists and
-//! their brute-force twin), [`physics`] (the passes), [`sim`] (the time loop, blow-up guard).
-//! [`boundaries`] (permeable inlet/outlet buffers),
-//! [`case`] (case files, geometry, lattice fill), [`io`] (H5Part output and restart through
-//! `sph-h5part`; 2D → 3D extrusion), [`driver`] (dimension × kernel dispatch, the serial run
-//! loop), [`parallel`] (MPI: decomposition, halos, migration, output pieces, restart on any
-//! rank count, scaling benchmark), [`bench`] and [`validation`].
+//! Layers, bottom up (a module uses only those before it):
+//! - [`math`] (the `Real` type and `D`-vectors, the crate's one numeric seam), [`kernel`]
+//!   (kernels as type parameters), [`particles`] (SoA state, phase table);
+//! - [`case`]: the case file as typed specs (geometry, phases, physics keys, inlets and
+//!   outlets, forcing, the `[parallel]` section) and the lattice fill; no runtime state;
+//! - [`grid`], [`cells`] (cell list, compaction in cell order), [`halo`] (periodic ghosts),
+//!   [`pairs`] (pair lists and their brute-force twin);
+//! - [`comm`]: what a step asks of the other ranks, as a trait ([`comm::Serial`] here, the
+//!   MPI [`parallel::Exchange`] above);
+//! - [`physics`]: the passes of a step, one module per model (equation of state, momentum,
+//!   walls, surface tension, inlets and outlets, forcing, shifting, Δt);
+//! - [`sim`]: one rank's state and its step as a list of stages;
+//! - [`dispatch`] (dimension × kernel, once), [`io`] (H5Part output and restart through
+//!   `sph-h5part`; 2D → 3D extrusion), [`driver`] (a simulation from a case, the one time
+//!   loop), [`parallel`] (MPI: decomposition, halos, migration, output pieces, restart on any
+//!   rank count, scaling benchmark), [`bench`](mod@bench) and [`validation`].
 //!
 //! Entry points: [`driver::run`] and [`driver::init`] (the serial run and `sph-solve init`),
 //! [`driver::simulation_from_case`] for a typed [`sim::Simulation`] on in-memory data (tests,

@@ -1,4 +1,5 @@
-//! The `[parallel]` section of a case file (all keys optional).
+//! The `[parallel]` section of a case file (all keys optional): the process grid, the output
+//! split, re-balancing and the halo overlap.
 
 use crate::math::Real;
 use serde::Deserialize;
@@ -40,7 +41,7 @@ pub struct ParallelSpec {
     #[serde(default)]
     pub output: OutputSplit,
     /// Overlap the halo messages with the interior pairs and density (`false`: receive first;
-    /// the states are bitwise the same, [`super::exchange`]).
+    /// the states are bitwise the same, [`crate::parallel::exchange`]).
     #[serde(default = "d_overlap")]
     pub overlap: bool,
 }

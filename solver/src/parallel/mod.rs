@@ -273,7 +273,7 @@ impl<const D: usize> Communicator<D> for Exchange<D> {
         &self.buffers.dropped
     }
 
-    /// The remote ghosts by [`exchange::halo`].
+    /// The remote ghosts by the halo exchange of [`exchange`].
     fn add_halo(
         &mut self,
         parts: &mut Particles<D>,
@@ -313,7 +313,7 @@ impl<const D: usize> Communicator<D> for Exchange<D> {
         parts.update_ghosts();
     }
 
-    /// [`exchange::refresh_overlapped`].
+    /// The overlapped ghost refresh of [`exchange`].
     fn update_ghosts_overlapped(
         &mut self,
         parts: &mut Particles<D>,
