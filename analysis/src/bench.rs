@@ -14,8 +14,8 @@ use anyhow::{bail, Context, Result};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sph_analysis::{
-    analyze_step, droplet_records, label_clusters, CclParams, Dim, Params, ParticleSet, Periodic,
-    RecordParams,
+    analyze_step, droplet_records, label_clusters, CclParams, Dim, Params, ParticlePositions,
+    ParticleSet, Periodic, RecordParams,
 };
 
 /// Particle spacing of the benchmark clouds (1 µm).

@@ -31,6 +31,7 @@
 
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
+use sph_h5part::ParticleSet;
 
 use crate::math::{distance2, Dim, Periodic, Real, AXIS_NAMES};
 use crate::union_find::{BlockUnionFind, UnionFind};
@@ -51,6 +52,22 @@ pub struct Positions<'a> {
     pub x: &'a [Real],
     pub y: &'a [Real],
     pub z: &'a [Real],
+}
+
+/// The positions of a [`ParticleSet`] as the labelling reads them.
+pub trait ParticlePositions {
+    fn positions(&self, dim: Dim) -> Positions<'_>;
+}
+
+impl ParticlePositions for ParticleSet {
+    fn positions(&self, dim: Dim) -> Positions<'_> {
+        Positions {
+            dim,
+            x: &self.x,
+            y: &self.y,
+            z: &self.z,
+        }
+    }
 }
 
 impl Positions<'_> {

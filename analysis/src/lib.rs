@@ -1,15 +1,16 @@
 //! `sph-analysis`: spray analysis of SPH output.
 //!
-//! Owns streaming phase filtering, connected-component labelling of liquid particles into
-//! droplets, droplet records, size statistics, plots and breakup tracking. It reads particles
-//! through `sph-h5part` and does not own the solver, surfaces or visualization.
+//! Owns connected-component labelling of liquid particles into droplets, droplet records, size
+//! statistics, plots and breakup tracking. It reads particles through `sph-h5part` (the file
+//! schema, the phase mask and the masked column reads are that crate's) and does not own the
+//! solver, surfaces or visualization.
 //!
 //! Entry points:
 //! - [`label_clusters`] (kd-tree friends-of-friends, parallel; brute-force twin
 //!   [`label_clusters_brute_force`]).
 //! - [`droplet_records`] (one [`DropletRecord`] per cluster) with [`wall_contact`];
 //!   [`write_csv`] / [`read_csv`] for droplet tables.
-//! - [`analyze_step`]: one H5Part step → droplet records (streaming phase filter; in memory or,
+//! - [`analyze_step`]: one H5Part step → droplet records (streamed phase mask; in memory or,
 //!   with [`Params::slabs`], out of core), and [`label_clusters_slabs`], the slab merge on
 //!   in-memory positions.
 //! - [`statistics`] (D10, D32, D43, Dv10/50/90, span, histograms) and [`write_statistics`]
@@ -24,7 +25,6 @@ pub mod droplet_file;
 pub mod eigen;
 pub mod error;
 pub mod math;
-pub mod particles;
 pub mod plots;
 pub mod records;
 pub mod report;
@@ -35,23 +35,21 @@ pub mod tracking;
 pub mod union_find;
 
 pub use ccl::{
-    label_clusters, label_clusters_brute_force, CclError, CclParams, Clusters, Positions,
+    label_clusters, label_clusters_brute_force, CclError, CclParams, Clusters, ParticlePositions,
+    Positions,
 };
 pub use csv::{read_csv, write_csv, CsvError, CsvWriter, CSV_COLUMNS};
 pub use droplet_file::DropletFileWriter;
 pub use error::{Error, Result};
 pub use math::{Dim, Periodic, Real, AXIS_NAMES};
-pub use particles::ParticleSet;
 pub use records::{
     droplet_records, wall_contact, wall_contact_brute_force, DropletRecord, RecordParams,
 };
 pub use report::{write_statistics, ReportError};
 pub use slabs::label_clusters_slabs;
+pub use sph_h5part::ParticleSet;
 pub use stats::{statistics, Bins, Histogram, Statistics, StatsError, StatsFilter, StepCount};
-pub use step::{
-    analyze_step, analyze_step_resolved, resolve, Params, Resolved, StepAnalysis, PHASE_LIQUID,
-    PHASE_WALL,
-};
+pub use step::{analyze_step, analyze_step_resolved, resolve, Params, Resolved, StepAnalysis};
 pub use tracking::{
     shared_particles, track, Event, EventKind, TrackParams, Tracker, Tracking, TrajectoryPoint,
 };

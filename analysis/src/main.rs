@@ -8,11 +8,13 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use sph_analysis::cli::{parse_bins, parse_periodic, parse_region, StepRange};
+use sph_analysis::cli::{parse_bins, parse_periodic, parse_region};
 use sph_analysis::{
     analyze_step_resolved, read_csv, resolve, statistics, write_statistics, Bins, CsvWriter, Dim,
     DropletFileWriter, Params, StatsFilter, TrackParams, Tracker, AXIS_NAMES,
 };
+use sph_h5part::schema::{PHASE_LIQUID, PHASE_WALL};
+use sph_h5part::StepSelection;
 
 #[derive(Parser)]
 #[command(
@@ -46,9 +48,9 @@ enum Command {
         /// Droplet table(s) written by `sph-analysis droplets`.
         #[arg(required = true)]
         inputs: Vec<PathBuf>,
-        /// Steps to include (a single `A:B` range or a list).
+        /// Steps of the droplet tables to include: one range `A:B`, `A:` or `:B` (inclusive).
         #[arg(long)]
-        steps: Option<StepRange>,
+        steps: Option<StepSelection>,
         /// Keep droplets with diameter ≥ this [m] (e.g. 14e-6).
         #[arg(long)]
         min_diameter: Option<f64>,
@@ -97,9 +99,10 @@ enum Command {
 
 #[derive(Args)]
 struct AnalysisArgs {
-    /// Steps (e.g. `10:20`, `0:100:10`, `5,7`); default all.
+    /// Steps: `N`, `A:B` (inclusive), `A:`, `:B`, `A:B:S` (stride S) or a comma-separated
+    /// list, e.g. `0:100:10,150`; default all.
     #[arg(long)]
-    steps: Option<StepRange>,
+    steps: Option<StepSelection>,
     /// Link length in units of dx.
     #[arg(long, default_value_t = 1.5)]
     link: f64,
@@ -110,10 +113,10 @@ struct AnalysisArgs {
     #[arg(long)]
     dim: Option<u64>,
     /// Phase(s) analysed as droplets.
-    #[arg(long = "phase", default_values_t = [1u8])]
+    #[arg(long = "phase", default_values_t = [PHASE_LIQUID])]
     phases: Vec<u8>,
     /// Phase(s) that are walls.
-    #[arg(long = "wall-phase", default_values_t = [2u8])]
+    #[arg(long = "wall-phase", default_values_t = [PHASE_WALL])]
     wall_phases: Vec<u8>,
     /// Periodic axis `AXIS=LO:HI` (repeatable), e.g. `z=0:0.004`.
     #[arg(long = "periodic")]
@@ -160,7 +163,7 @@ impl AnalysisArgs {
 
     /// Opens every input and lists its selected steps.
     fn plan(&self, inputs: &[PathBuf]) -> Result<Vec<(sph_h5part::Reader, Vec<u64>)>> {
-        let range = self.steps.clone().unwrap_or_else(StepRange::all);
+        let range = self.steps.clone().unwrap_or_else(StepSelection::all);
         let mut plan = Vec::new();
         for path in inputs {
             let reader = sph_h5part::Reader::open(path)?;

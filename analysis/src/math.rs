@@ -1,10 +1,12 @@
-//! The one seam for numeric choices: the real type, the spatial dimension and periodic axes.
+//! This crate's numeric seam: the real type, the spatial dimension and periodic axes.
 //!
-//! Every module takes `Real` and `Dim` from here. Internally the kd-tree code is generic over
-//! a const dimension `K ∈ {2, 3}`; [`Dim`] is the run-time value that selects it.
+//! Every module takes `Real` and `Dim` from here. `Real` is the element type of the file
+//! schema's floating-point columns, so particles are analysed in the type they are stored in.
+//! Internally the kd-tree code is generic over a const dimension `K ∈ {2, 3}`; [`Dim`] is the
+//! run-time value that selects it.
 
 /// Floating-point type of coordinates and every derived quantity.
-pub type Real = f64;
+pub use sph_h5part::schema::Real;
 
 /// Spatial dimension of a particle set. 2D files still carry a `z` column (all zero); it is
 /// ignored.

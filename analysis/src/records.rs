@@ -18,11 +18,11 @@
 
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
+use sph_h5part::ParticleSet;
 
 use crate::ccl::{Clusters, Images, Positions};
 use crate::eigen::{symmetric_eigenvalues2, symmetric_eigenvalues3};
 use crate::math::{distance2, Dim, Periodic, Real};
-use crate::particles::ParticleSet;
 
 /// One droplet (cluster) at one step.
 #[derive(Clone, Debug, PartialEq)]

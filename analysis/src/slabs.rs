@@ -13,12 +13,14 @@
 //! Memory: the selection mask (N bytes), the global forest and labels (~9 bytes per selected
 //! particle), one slab's positions and kd-tree, and one chunk of each streamed column.
 
-use sph_h5part::StepReader;
+use sph_h5part::schema::{ID, M, PHASE, POSITION, RHO, VELOCITY};
+use sph_h5part::{ParticleSet, StepReader};
 
-use crate::ccl::{components_kdtree, validate, ClusterKeys, Clusters, Positions};
+use crate::ccl::{
+    components_kdtree, validate, ClusterKeys, Clusters, ParticlePositions, Positions,
+};
 use crate::error::{Error, Result};
 use crate::math::{Dim, Real};
-use crate::particles::ParticleSet;
 use crate::records::{wall_contact, RecordAccumulator};
 use crate::step::{Params, Resolved, StepAnalysis};
 use crate::union_find::UnionFind;
@@ -27,38 +29,6 @@ const HISTOGRAM_BINS: usize = 4096;
 
 /// Wrapped slab-axis coordinate range `(min, max)` of one streamed chunk.
 type ChunkRange = (Real, Real);
-
-/// Reads `names` for the element range `start..end`.
-fn read_columns(
-    s: &StepReader,
-    names: &[&str],
-    range: std::ops::Range<usize>,
-) -> Result<Vec<Vec<Real>>> {
-    names
-        .iter()
-        .map(|n| s.read_range::<Real>(n, range.clone()).map_err(Error::from))
-        .collect()
-}
-
-/// Calls `f(chunk_start, columns)` for consecutive chunks that hold a selected particle.
-fn for_each_selected_chunk(
-    s: &StepReader,
-    mask: &[bool],
-    names: &[&str],
-    chunk_len: usize,
-    mut f: impl FnMut(usize, &[Vec<Real>]) -> Result<()>,
-) -> Result<()> {
-    let mut start = 0;
-    while start < mask.len() {
-        let end = (start + chunk_len).min(mask.len());
-        if mask[start..end].iter().any(|&m| m) {
-            let cols = read_columns(s, names, start..end)?;
-            f(start, &cols)?;
-        }
-        start = end;
-    }
-    Ok(())
-}
 
 /// Slab cut positions along `axis` (`slabs + 1` ascending values covering every coordinate) and
 /// the wrapped coordinate range of every chunk (all phases), so slab passes skip chunks that
@@ -70,7 +40,7 @@ fn slab_cuts(
     selected: usize,
 ) -> Result<(Vec<Real>, Vec<ChunkRange>)> {
     let axis = params.slab_axis;
-    let name = ["x", "y", "z"][axis];
+    let name = POSITION[axis];
     let periodic = &params.periodic;
     let (mut lo, mut hi) = (Real::INFINITY, Real::NEG_INFINITY);
     let mut chunk_ranges = Vec::with_capacity(mask.len().div_ceil(params.chunk_len));
@@ -92,7 +62,7 @@ fn slab_cuts(
     let width = (hi - lo) / HISTOGRAM_BINS as Real;
     let mut counts = vec![0usize; HISTOGRAM_BINS];
     if width > 0.0 {
-        for_each_selected_chunk(s, mask, &[name], params.chunk_len, |start, cols| {
+        s.for_each_masked_chunk::<Error>(mask, &[name], params.chunk_len, |start, cols| {
             for (i, &v) in cols[0].iter().enumerate() {
                 if mask[start + i] {
                     let b = ((periodic.wrap(axis, v) - lo) / width) as usize;
@@ -153,7 +123,7 @@ pub(crate) fn analyze_out_of_core(
 ) -> Result<StepAnalysis> {
     let dim = resolved.dim;
     let k = dim.count();
-    let coords = &["x", "y", "z"][..k];
+    let coords = &POSITION[..k];
     let selected = mask.iter().filter(|&&m| m).count();
     let (cuts, chunk_ranges) = slab_cuts(s, mask, params, selected)?;
     let axis = params.slab_axis;
@@ -182,7 +152,7 @@ pub(crate) fn analyze_out_of_core(
                 continue;
             }
             let phase = if has_walls {
-                Some(s.read_range::<u8>("phase", start..end)?)
+                Some(s.read_range::<u8>(PHASE, start..end)?)
             } else {
                 None
             };
@@ -190,7 +160,10 @@ pub(crate) fn analyze_out_of_core(
                 .as_ref()
                 .is_some_and(|p| p.iter().any(|q| params.wall_phases.contains(q)));
             if n_sel > 0 || wall_here {
-                let cols = read_columns(s, coords, start..end)?;
+                let cols = coords
+                    .iter()
+                    .map(|n| s.read_range::<Real>(n, start..end))
+                    .collect::<std::result::Result<Vec<_>, _>>()?;
                 for i in 0..end - start {
                     let c = params.periodic.wrap(axis, cols[axis][i]);
                     let is_liquid = mask[start + i];
@@ -256,10 +229,10 @@ pub(crate) fn analyze_out_of_core(
     let (mut labels, count) = forest.into_components();
     let mut keys = ClusterKeys::new(count);
     let mut kept_ids =
-        (params.keep_particle_ids && s.has("id")).then(|| Vec::with_capacity(selected));
-    if s.has("id") {
+        (params.keep_particle_ids && s.has(ID)).then(|| Vec::with_capacity(selected));
+    if s.has(ID) {
         let mut g = 0usize;
-        s.for_each_chunk::<u64>("id", params.chunk_len, |start, ids| {
+        s.for_each_chunk::<u64>(ID, params.chunk_len, |start, ids| {
             for (i, &id) in ids.iter().enumerate() {
                 if mask[start + i] {
                     keys.add(labels[g], id, g as u64);
@@ -283,20 +256,20 @@ pub(crate) fn analyze_out_of_core(
     }
 
     let mut names: Vec<&str> = coords.to_vec();
-    let has_velocity = ["vx", "vy", "vz"].iter().all(|n| s.has(n));
-    let (has_mass, has_density) = (s.has("m"), s.has("rho"));
+    let has_velocity = VELOCITY.iter().all(|n| s.has(n));
+    let (has_mass, has_density) = (s.has(M), s.has(RHO));
     if has_velocity {
-        names.extend(["vx", "vy", "vz"]);
+        names.extend(VELOCITY);
     }
     if has_mass {
-        names.push("m");
+        names.push(M);
     }
     if has_density {
-        names.push("rho");
+        names.push(RHO);
     }
     let mut acc = RecordAccumulator::new(count, &resolved.records);
     let mut g = 0usize;
-    for_each_selected_chunk(s, mask, &names, params.chunk_len, |start, cols| {
+    s.for_each_masked_chunk::<Error>(mask, &names, params.chunk_len, |start, cols| {
         let mut col = k;
         let vel = has_velocity.then(|| {
             col += 3;

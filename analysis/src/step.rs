@@ -1,23 +1,19 @@
 //! From one H5Part step to droplet records: streaming phase filter, labelling, records.
 //!
-//! Memory (the rule): the `phase` column is streamed in chunks into one boolean mask of
-//! the full length; positions, velocities, masses, densities and ids are read only for the
-//! selected particles (`read_masked`), so memory is O(N bytes for the mask + selection + chunk).
-//! Wall particles are streamed in chunks too and only those within the link length of the
-//! liquid's bounding box are kept. With [`Params::slabs`] set, the labelling and the records run
+//! Memory: the `phase` column is streamed in chunks into one boolean mask of the full length
+//! ([`StepReader::phase_mask`]); positions, velocities, masses, densities and ids are read only
+//! for the selected particles ([`StepReader::read_particles`]), so memory is O(N bytes for the
+//! mask + selection + chunk). Wall particles are streamed in chunks through a second mask and
+//! only those within the link length of the liquid's bounding box are kept. With [`Params::slabs`] set, the labelling and the records run
 //! out of core (see [`crate::slabs`]): only one slab's positions are in memory at a time.
 
-use sph_h5part::{Reader, StepReader};
+use sph_h5part::schema::{PHASE_LIQUID, PHASE_WALL, POSITION};
+use sph_h5part::{Columns, ParticleSet, Reader, StepReader};
 
-use crate::ccl::{label_clusters, CclParams, Clusters, Positions};
+use crate::ccl::{label_clusters, CclParams, Clusters, ParticlePositions, Positions};
 use crate::error::{Error, Result};
 use crate::math::{Dim, Periodic, Real};
-use crate::particles::ParticleSet;
 use crate::records::{droplet_records, wall_contact, DropletRecord, RecordParams};
-
-/// Phase numbers of DESIGN.md §2.
-pub const PHASE_LIQUID: u8 = 1;
-pub const PHASE_WALL: u8 = 2;
 
 /// Parameters of the per-step analysis.
 #[derive(Clone, Debug, PartialEq)]
@@ -155,12 +151,13 @@ pub fn analyze_step_resolved(
     params: &Params,
     resolved: &Resolved,
 ) -> Result<StepAnalysis> {
-    let s = reader.step(step)?;
+    let s = reader.step(step)?.with_chunk_len(params.chunk_len);
     let time = s.time()?;
     // Also the length check: every dataset of the step must have the same length.
-    let n = s.len()?;
-    let (mask, selected, walls) = phase_mask(&s, n, params)?;
-    if selected == 0 {
+    let phases = s.phase_mask(&params.phases)?;
+    let walls: usize = params.wall_phases.iter().map(|&p| phases.count(p)).sum();
+    let mask = phases.as_slice();
+    if phases.selected() == 0 {
         return Err(Error::NoSelectedParticles {
             path: reader.path().to_path_buf(),
             step,
@@ -168,9 +165,9 @@ pub fn analyze_step_resolved(
         });
     }
     if params.slabs.is_some() {
-        return crate::slabs::analyze_out_of_core(&s, &mask, params, resolved, time);
+        return crate::slabs::analyze_out_of_core(&s, mask, params, resolved, time);
     }
-    let particles = read_selection(&s, &mask, resolved.dim)?;
+    let particles = s.read_particles(mask, Columns::all(resolved.dim.count()))?;
     let labelling = |source| Error::Labelling {
         path: reader.path().to_path_buf(),
         step,
@@ -207,69 +204,6 @@ pub fn analyze_step_resolved(
     })
 }
 
-/// Streams `phase`: the selection mask, its count and the number of wall particles.
-pub(crate) fn phase_mask(
-    s: &StepReader,
-    n: usize,
-    params: &Params,
-) -> Result<(Vec<bool>, usize, usize)> {
-    let mut mask = vec![false; n];
-    let mut selected = 0;
-    let mut walls = 0;
-    let mut lut = [0u8; 256];
-    for &p in &params.phases {
-        lut[p as usize] = 1;
-    }
-    for &p in &params.wall_phases {
-        lut[p as usize] |= 2;
-    }
-    s.for_each_chunk::<u8>("phase", params.chunk_len, |start, chunk| {
-        for (k, &p) in chunk.iter().enumerate() {
-            let class = lut[p as usize];
-            let liquid = class & 1 != 0;
-            mask[start + k] = liquid;
-            selected += usize::from(liquid);
-            walls += usize::from(class & 2 != 0);
-        }
-        Ok(())
-    })?;
-    Ok((mask, selected, walls))
-}
-
-/// Reads every column of the selected particles (masked, streamed reads).
-fn read_selection(s: &StepReader, mask: &[bool], dim: Dim) -> Result<ParticleSet> {
-    let opt = |name: &str| -> Result<Option<Vec<Real>>> {
-        Ok(if s.has(name) {
-            Some(s.read_masked::<Real>(name, mask)?)
-        } else {
-            None
-        })
-    };
-    let x = s.read_masked::<Real>("x", mask)?;
-    let y = s.read_masked::<Real>("y", mask)?;
-    let z = match dim {
-        Dim::Three => s.read_masked::<Real>("z", mask)?,
-        Dim::Two => Vec::new(),
-    };
-    let velocity = match (opt("vx")?, opt("vy")?, opt("vz")?) {
-        (Some(vx), Some(vy), Some(vz)) => Some([vx, vy, vz]),
-        _ => None,
-    };
-    Ok(ParticleSet {
-        x,
-        y,
-        z,
-        velocity,
-        mass: opt("m")?,
-        density: opt("rho")?,
-        particle_id: if s.has("id") {
-            Some(s.read_masked::<u64>("id", mask)?)
-        } else {
-            None
-        },
-    })
-}
-
 /// Streams the wall particles and keeps those within the link length of the box around
 /// `liquid` (only those can touch it).
 fn read_walls_near(
@@ -290,22 +224,18 @@ fn read_walls_near(
         lo[a] = axes[a].iter().fold(Real::INFINITY, |m, &v| m.min(v)) - reach;
         hi[a] = axes[a].iter().fold(Real::NEG_INFINITY, |m, &v| m.max(v)) + reach;
     }
+    let wall_mask = s.phase_mask(&params.wall_phases)?;
+    let wall_mask = wall_mask.as_slice();
     let mut walls = ParticleSet::default();
-    let n = s.len()?;
-    let mut start = 0;
-    while start < n {
-        let end = (start + params.chunk_len).min(n);
-        let phase = s.read_range::<u8>("phase", start..end)?;
-        if phase.iter().any(|p| params.wall_phases.contains(p)) {
-            let cols: Vec<Vec<Real>> = ["x", "y", "z"][..k]
-                .iter()
-                .map(|name| s.read_range::<Real>(name, start..end))
-                .collect::<std::result::Result<_, _>>()?;
-            for (i, p) in phase.iter().enumerate() {
-                if !params.wall_phases.contains(p) {
-                    continue;
-                }
-                if (0..k).all(|a| cols[a][i] >= lo[a] && cols[a][i] <= hi[a]) {
+    s.for_each_masked_chunk::<Error>(
+        wall_mask,
+        &POSITION[..k],
+        params.chunk_len,
+        |start, cols| {
+            for i in 0..cols[0].len() {
+                if wall_mask[start + i]
+                    && (0..k).all(|a| cols[a][i] >= lo[a] && cols[a][i] <= hi[a])
+                {
                     walls.x.push(cols[0][i]);
                     walls.y.push(cols[1][i]);
                     if k == 3 {
@@ -313,8 +243,8 @@ fn read_walls_near(
                     }
                 }
             }
-        }
-        start = end;
-    }
+            Ok(())
+        },
+    )?;
     Ok(walls)
 }

@@ -3,6 +3,9 @@
 
 use std::f64::consts::PI;
 
+use sph_h5part::schema::{
+    self, ID, M, PHASE, PHASE_GAS, PHASE_LIQUID, PHASE_NAMES, PHASE_WALL, RHO, VX, VY, VZ, X, Y, Z,
+};
 use sph_h5part::{Writer, WriterOptions};
 
 fn main() -> anyhow::Result<()> {
@@ -15,10 +18,8 @@ fn main() -> anyhow::Result<()> {
     writer.set_attr("case", "sample-disc-2d")?;
     writer.set_attr("dimension", 2u64)?;
     writer.set_attr("dx", dx)?;
-    writer.set_attr(
-        "phase_names",
-        vec!["gas".to_string(), "liquid".into(), "wall".into()],
-    )?;
+    let names: Vec<String> = PHASE_NAMES.iter().map(|n| n.to_string()).collect();
+    writer.set_attr(schema::PHASE_NAMES_ATTR, names)?;
     writer.set_attr("phase_rest_density", vec![1.0, 770.0, 770.0])?;
     for k in 0..5u64 {
         let t = 0.1 * k as f64;
@@ -32,25 +33,29 @@ fn main() -> anyhow::Result<()> {
                 x.push(px);
                 y.push(py);
                 vy.push(if in_drop { -9.81 * t } else { 0.0 });
-                phase.push(if is_wall { 2u8 } else { u8::from(in_drop) });
+                phase.push(match (is_wall, in_drop) {
+                    (true, _) => PHASE_WALL,
+                    (false, true) => PHASE_LIQUID,
+                    (false, false) => PHASE_GAS,
+                });
             }
         }
         let count = x.len();
         let mut step = writer.begin_step(k, t, 100 * k)?;
-        step.write("x", &x)?;
-        step.write("y", &y)?;
-        step.write("z", &vec![0.0; count])?;
-        step.write("vx", &vec![0.0; count])?;
-        step.write("vy", &vy)?;
-        step.write("vz", &vec![0.0; count])?;
+        step.write(X, &x)?;
+        step.write(Y, &y)?;
+        step.write(Z, &vec![0.0; count])?;
+        step.write(VX, &vec![0.0; count])?;
+        step.write(VY, &vy)?;
+        step.write(VZ, &vec![0.0; count])?;
         let rho: Vec<f64> = phase
             .iter()
-            .map(|&p| if p == 0 { 1.0 } else { 770.0 })
+            .map(|&p| if p == PHASE_GAS { 1.0 } else { 770.0 })
             .collect();
-        step.write("m", &rho.iter().map(|r| r * dx * dx).collect::<Vec<_>>())?;
-        step.write("rho", &rho)?;
-        step.write("phase", &phase)?;
-        step.write("id", &(0..count as u64).collect::<Vec<_>>())?;
+        step.write(M, &rho.iter().map(|r| r * dx * dx).collect::<Vec<_>>())?;
+        step.write(RHO, &rho)?;
+        step.write(PHASE, &phase)?;
+        step.write(ID, &(0..count as u64).collect::<Vec<_>>())?;
         step.commit()?;
     }
     writer.finish()?;

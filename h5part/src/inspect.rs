@@ -38,8 +38,8 @@ pub fn inspect(path: &Path) -> Result<Inspection> {
         let step = reader.step(index)?;
         let particles = step.len()?;
         let mut phase_counts = BTreeMap::new();
-        if step.has("phase") {
-            step.for_each_chunk::<u8>("phase", DEFAULT_READ_CHUNK, |_, phases| {
+        if step.has(crate::schema::PHASE) {
+            step.for_each_chunk::<u8>(crate::schema::PHASE, DEFAULT_READ_CHUNK, |_, phases| {
                 for &p in phases {
                     *phase_counts.entry(p).or_insert(0) += 1;
                 }
@@ -68,7 +68,7 @@ impl fmt::Display for Inspection {
         let phase_names: Vec<String> = self
             .attrs
             .iter()
-            .find(|(n, _)| n == "phase_names")
+            .find(|(n, _)| n == crate::schema::PHASE_NAMES_ATTR)
             .and_then(|(_, v)| v.as_strs().map(<[String]>::to_vec))
             .unwrap_or_default();
         writeln!(f, "file {}", self.path.display())?;

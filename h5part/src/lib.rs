@@ -1,10 +1,11 @@
-//! `sph-h5part`: the H5Part particle file format, shared by every crate of the suite.
+//! `sph-h5part`: the H5Part particle files of the suite, shared by every crate.
 //!
-//! Owns the on-disk layout of DESIGN.md §2 — one group `Step#N` per output step holding 1-D
-//! datasets of equal length, one per particle attribute, with `TimeValue` and `Step` step
-//! attributes and case metadata as file attributes — and the streaming access that lets a
-//! desktop post-process steps larger than its memory. It does not know what the attributes
-//! mean: particle physics, phases and units belong to the solver and the post-processors.
+//! Owns the on-disk layout — one group `Step#N` per output step holding 1-D datasets of equal
+//! length, one per particle attribute, with `TimeValue` and `Step` step attributes and case
+//! metadata as file attributes — the particle schema those datasets follow ([`schema`]: column
+//! names, element types, units, phase numbers), and the streaming access that lets a desktop
+//! post-process steps larger than its memory. It does not own the physics behind the columns
+//! (the solver) nor what post-processing makes of them.
 //!
 //! Entry points:
 //! - [`Writer::create`] (a whole file, renamed into place when complete) and
@@ -13,6 +14,9 @@
 //! - [`Reader::open`] and [`StepReader`]: whole columns, ranges, chunk streams
 //!   ([`StepReader::for_each_chunk`]) and selections ([`StepReader::read_masked`],
 //!   [`StepReader::read_indices`]) that never hold the whole column;
+//! - [`StepReader::phase_mask`] and [`StepReader::read_particles`]: these columns of these
+//!   phases of a step, as a [`ParticleSet`] ([`particles`]);
+//! - [`StepSelection`]: the `--steps` syntax of every command ([`steps`]);
 //! - [`merge`]: per-rank pieces into one file, streaming (the paper's "domain reconstruction");
 //! - [`inspect`]: the summary the `h5part inspect` command prints.
 //!
@@ -21,14 +25,19 @@
 mod error;
 mod inspect;
 mod merge;
+pub mod particles;
 mod read;
+pub mod schema;
+pub mod steps;
 mod types;
 mod write;
 
 pub use error::{Error, Result};
 pub use inspect::{inspect, Inspection, StepSummary};
 pub use merge::merge;
+pub use particles::{Columns, ParticleSet, PhaseMask};
 pub use read::{DatasetInfo, Reader, StepReader, DEFAULT_READ_CHUNK};
+pub use steps::{StepSelection, StepSelectionError, STEP_SELECTION_SYNTAX};
 pub use types::{AttrValue, DType, Element};
 pub use write::{DatasetWriter, StepWriter, Writer, WriterOptions};
 

@@ -138,6 +138,17 @@ impl StepReader {
         self.index
     }
 
+    /// The same step with another streaming chunk length (elements per read).
+    pub fn with_chunk_len(mut self, chunk_len: usize) -> StepReader {
+        self.chunk_len = chunk_len.max(1);
+        self
+    }
+
+    /// Elements per read of the streaming readers.
+    pub fn chunk_len(&self) -> usize {
+        self.chunk_len
+    }
+
     fn location(&self) -> String {
         step_group_name(self.index)
     }

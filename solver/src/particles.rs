@@ -2,19 +2,20 @@
 //!
 //! Indices `0..n_real` are the particles this rank owns; `n_real..len()` are ghost particles
 //! (periodic images now, MPI halo copies later), rebuilt every step and never written out.
-//! Phase indices follow DESIGN.md §2: 0 gas, 1 liquid, 2 wall, further phases from 3 on.
+//! Phase indices are the file schema's ([`sph_h5part::schema`]): 0 gas, 1 liquid, 2 wall,
+//! further phases from 3 on.
 
 use crate::math::{Real, Vector};
 
 /// Index of the wall phase in every phase table.
-pub const WALL_PHASE: u8 = 2;
+pub use sph_h5part::schema::PHASE_WALL as WALL_PHASE;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PhaseKind {
     Gas,
     Liquid,
     Wall,
-    /// A table slot no particle uses (keeps the 0 gas / 1 liquid / 2 wall convention).
+    /// A table slot no particle uses (keeps the schema's 0 gas / 1 liquid / 2 wall numbering).
     Unused,
 }
 

@@ -6,7 +6,8 @@
 //!
 //! Entry points (one per job):
 //! - [`load_liquid`]: the x, y, z (and id, velocity when present) of one phase of an H5Part
-//!   step, streaming the phase column and reading only the selected particles.
+//!   step, through `sph-h5part`'s phase mask and masked reads; [`load::select_steps`]: the
+//!   steps a `--steps` selection picks.
 //! - [`alpha_shape_3d`]: regularized 3D α-shape → [`Mesh`] over the boundary particles,
 //!   single triangulation or block-parallel (equal facet for facet, see [`blocks`]), with the
 //!   zero-volume shells and pinched edges and vertices of lattice clouds repaired

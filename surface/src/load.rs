@@ -1,19 +1,20 @@
-//! Reading the particles of one phase of an H5Part step through `sph-h5part`.
+//! Reading the particles of one phase of an H5Part step through `sph-h5part`'s phase mask and
+//! masked reads, into the point form the meshers take.
 //!
 //! Only `x`, `y`, `z` and `phase` are required; `id`, `vx`, `vy`, `vz` are read when present
-//! (for per-vertex attributes). The phase column is streamed chunk by chunk into a mask and the
-//! coordinates are read through it, so memory is O(selected particles + chunk).
+//! (for per-vertex attributes). Memory is O(selected particles + chunk).
 
 use crate::real::{Point3, Real};
 use crate::{Error, Result};
-use sph_h5part::{Reader, DEFAULT_READ_CHUNK};
+use sph_h5part::schema::{phase_index, PHASE_NAMES, VELOCITY};
+use sph_h5part::{Columns, Reader, StepSelection};
 use std::path::{Path, PathBuf};
 
 /// Which particles to keep.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Phase {
-    /// By name: the file's `phase_names` attribute, else the convention gas = 0, liquid = 1,
-    /// wall = 2.
+    /// By name: the file's `phase_names` attribute, else the schema's conventional names
+    /// (gas = 0, liquid = 1, wall = 2).
     Name(String),
     /// By numeric phase id.
     Id(u8),
@@ -35,8 +36,8 @@ pub struct Liquid {
     pub points: Vec<Point3>,
     /// Particle ids (`id` dataset) when the file has them.
     pub ids: Option<Vec<u64>>,
-    /// Velocities when the file has `vx`, `vy`, `vz`.
-    pub velocity: Option<Vec<Point3>>,
+    /// Velocity columns `vx`, `vy`, `vz` when the file has them.
+    pub velocity: Option<[Vec<Real>; 3]>,
     /// The file's `dx` attribute, if any.
     pub dx: Option<Real>,
     /// The file's `dimension` attribute (3 when absent).
@@ -51,33 +52,33 @@ fn phase_id(reader: &Reader, phase: &Phase) -> Result<u8> {
         Phase::Id(id) => return Ok(*id),
         Phase::Name(n) => n,
     };
-    let names: Vec<String> = match reader.attr_opt("phase_names")? {
-        Some(v) => v.as_strs().map(|s| s.to_vec()).unwrap_or_default(),
-        None => Vec::new(),
-    };
-    // The file's own names first (e.g. "water"), then the suite's convention (DESIGN.md §2).
-    let conventional = ["gas", "liquid", "wall"];
-    names
-        .iter()
-        .position(|n| n.eq_ignore_ascii_case(name))
-        .or_else(|| {
-            conventional
-                .iter()
-                .position(|n| n.eq_ignore_ascii_case(name))
-        })
-        .map(|i| i as u8)
-        .ok_or_else(|| Error::Input {
-            path: reader.path().to_path_buf(),
-            message: format!(
-                "unknown phase '{name}' (the file's phases are {names:?}; conventional names \
-                 are {conventional:?}; or give a numeric id)"
-            ),
-        })
+    let names = reader.phase_names()?;
+    phase_index(&names, name).ok_or_else(|| Error::Input {
+        path: reader.path().to_path_buf(),
+        message: format!(
+            "unknown phase '{name}' (the file's phases are {names:?}; conventional names \
+             are {PHASE_NAMES:?}; or give a numeric id)"
+        ),
+    })
 }
 
-/// Steps of an H5Part file in numeric order.
-pub fn steps(path: impl AsRef<Path>) -> Result<Vec<u64>> {
-    Ok(Reader::open(path)?.steps()?)
+/// The steps of the H5Part file at `path` in `selection` (every step for `None`), in numeric
+/// order; an error names the file and the selection when there is none.
+pub fn select_steps(path: impl AsRef<Path>, selection: Option<&StepSelection>) -> Result<Vec<u64>> {
+    let path = path.as_ref();
+    let all = Reader::open(path)?.steps()?;
+    let selected = match selection {
+        Some(s) => s.select(&all),
+        None => all.clone(),
+    };
+    if selected.is_empty() {
+        let wanted = selection.map_or_else(|| "any".to_string(), |s| format!("--steps {s}"));
+        return Err(Error::Input {
+            path: path.to_path_buf(),
+            message: format!("no step matches {wanted} (the file's steps are {all:?})"),
+        });
+    }
+    Ok(selected)
 }
 
 /// Read the particles of `phase` in `step` of the H5Part file at `path`.
@@ -89,47 +90,32 @@ pub fn load_liquid(path: impl AsRef<Path>, step: u64, phase: &Phase) -> Result<L
     let reader = Reader::open(path)?;
     let id = phase_id(&reader, phase)?;
     let s = reader.step(step)?;
-    let mut mask = Vec::with_capacity(s.len()?);
-    s.for_each_chunk::<u8>("phase", DEFAULT_READ_CHUNK, |_, c| {
-        mask.extend(c.iter().map(|&p| p == id));
-        Ok(())
-    })?;
-    let count = mask.iter().filter(|&&m| m).count();
+    let mask = s.phase_mask(&[id])?;
     let input = |message: String| Error::Input {
         path: PathBuf::from(path),
         message,
     };
-    if count == 0 {
+    if mask.selected() == 0 {
         return Err(input(format!(
             "step {step}: no particles of phase {phase:?} (id {id}) among {}",
-            mask.len()
+            mask.as_slice().len()
         )));
     }
-    let x = s.read_masked::<f64>("x", &mask)?;
-    let y = s.read_masked::<f64>("y", &mask)?;
-    let z = s.read_masked::<f64>("z", &mask)?;
-    let points: Vec<Point3> = (0..count).map(|i| [x[i], y[i], z[i]]).collect();
+    let columns = Columns {
+        velocity: true,
+        particle_id: true,
+        ..Columns::positions(3)
+    };
+    let set = s.read_particles(mask.as_slice(), columns)?;
+    let points: Vec<Point3> = (0..set.len())
+        .map(|i| [set.x[i], set.y[i], set.z[i]])
+        .collect();
     if let Some(i) = points.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
         return Err(input(format!(
             "step {step}: selected particle {i} has a non-finite position {:?}",
             points[i]
         )));
     }
-    let ids = if s.has("id") {
-        Some(s.read_masked::<u64>("id", &mask)?)
-    } else {
-        None
-    };
-    let velocity = if s.has("vx") && s.has("vy") && s.has("vz") {
-        let (vx, vy, vz) = (
-            s.read_masked::<f64>("vx", &mask)?,
-            s.read_masked::<f64>("vy", &mask)?,
-            s.read_masked::<f64>("vz", &mask)?,
-        );
-        Some((0..count).map(|i| [vx[i], vy[i], vz[i]]).collect())
-    } else {
-        None
-    };
     let dx = reader.attr_opt("dx")?.and_then(|v| v.as_f64());
     let dimension = reader
         .attr_opt("dimension")?
@@ -137,8 +123,8 @@ pub fn load_liquid(path: impl AsRef<Path>, step: u64, phase: &Phase) -> Result<L
         .unwrap_or(3);
     Ok(Liquid {
         points,
-        ids,
-        velocity,
+        ids: set.particle_id,
+        velocity: set.velocity,
         dx,
         dimension,
         time: s.time()?,
@@ -168,11 +154,12 @@ impl Liquid {
             }
         }
         if let Some(v) = &self.velocity {
-            for (k, name) in ["vx", "vy", "vz"].iter().enumerate() {
-                let c: Vec<Real> = v.iter().map(|w| w[k]).collect();
-                mesh.attach_float(name, &c);
+            for (name, c) in VELOCITY.iter().zip(v) {
+                mesh.attach_float(name, c);
             }
-            let s: Vec<Real> = v.iter().map(|w| crate::real::norm2(*w).sqrt()).collect();
+            let s: Vec<Real> = (0..self.points.len())
+                .map(|i| crate::real::norm2([v[0][i], v[1][i], v[2][i]]).sqrt())
+                .collect();
             mesh.attach_float("speed", &s);
         }
     }

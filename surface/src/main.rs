@@ -4,10 +4,11 @@
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use sph_h5part::StepSelection;
 use sph_surface::alpha3::{alpha_shape_3d_regularized, alpha_shape_3d_with_repair};
 use sph_surface::check::{check_mesh, distance_stats, Analytic, MeshReport};
 use sph_surface::iso::{iso_surface, IsoParams};
-use sph_surface::load::{load_liquid, steps, Liquid, Phase};
+use sph_surface::load::{load_liquid, select_steps, Liquid, Phase};
 use sph_surface::ply::{write_ply, write_polylines_ply, PlyOptions};
 use sph_surface::smooth::{taubin, SmoothParams};
 use sph_surface::{alpha2, alpha_shape_3d, AlphaParams, Mesh};
@@ -30,9 +31,10 @@ struct Cli {
 struct Input {
     /// H5Part file (needs x, y, z, phase and the `dx` attribute or --dx).
     input: PathBuf,
-    /// Step index (default: every step of the file; then --output must contain `{step}`).
-    #[arg(long)]
-    step: Option<u64>,
+    /// Steps: `N`, `A:B` (inclusive), `A:`, `:B`, `A:B:S` (stride S) or a comma-separated
+    /// list (default: every step); with more than one, --output must contain `{step}`.
+    #[arg(long, alias = "step")]
+    steps: Option<StepSelection>,
     /// Phase to mesh: a name from the file's `phase_names` or a numeric id.
     #[arg(long, default_value = "liquid")]
     phase: Phase,
@@ -359,13 +361,7 @@ fn for_steps(
     pattern: &str,
     mut job: impl FnMut(&Liquid, f64, &Path) -> Result<String>,
 ) -> Result<()> {
-    let list = match input.step {
-        Some(s) => vec![s],
-        None => steps(&input.input)?,
-    };
-    if list.is_empty() {
-        bail!("{}: the file has no steps", input.input.display());
-    }
+    let list = select_steps(&input.input, input.steps.as_ref())?;
     if list.len() > 1 && !pattern.contains("{step}") {
         bail!(
             "{} steps selected: the output pattern '{pattern}' must contain {{step}}",

@@ -1,7 +1,10 @@
-//! The one seam for numeric choices: the floating type and the point types of both dimensions.
+//! This crate's numeric seam: the floating type and the point types of both dimensions.
+//!
+//! `Real` is the element type of the file schema's floating-point columns, so meshes are built
+//! in the type the particles are stored in.
 
 /// Floating type of every coordinate and metric in this crate.
-pub type Real = f64;
+pub use sph_h5part::schema::Real;
 /// A point (or vector) in 3D.
 pub type Point3 = [Real; 3];
 /// A point (or vector) in 2D.

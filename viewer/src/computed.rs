@@ -3,6 +3,7 @@
 //! friends-of-friends), so `sph-view record` needs nothing but the H5Part series.
 
 use sph_analysis::{analyze_step, Params as DropletParams};
+use sph_h5part::schema::PHASE_LIQUID;
 use sph_h5part::{Reader, StepReader};
 use sph_surface::load::Phase;
 use sph_surface::{alpha_shape_3d, iso_surface, load_liquid, AlphaParams, IsoParams, Mesh};
@@ -37,7 +38,7 @@ impl Overlays for ComputedOverlays {
         if self.surface == SurfaceKind::None {
             return Ok(None);
         }
-        let liquid = load_liquid(reader.path(), step.index(), &Phase::Name("liquid".into()))
+        let liquid = load_liquid(reader.path(), step.index(), &Phase::Id(PHASE_LIQUID))
             .map_err(|e| e.to_string())?;
         if liquid.dimension != 3 {
             return Ok(None);
@@ -66,7 +67,7 @@ impl Overlays for ComputedOverlays {
             ),
         }
         .map_err(|e| e.to_string())?;
-        let speeds = source_speeds(&mesh, liquid.velocity.as_deref());
+        let speeds = source_speeds(&mesh, liquid.velocity.as_ref());
         Ok(Some(surface_mesh(&mesh, speeds)))
     }
 
@@ -104,14 +105,14 @@ impl Overlays for ComputedOverlays {
 
 /// The speed of the source particle at each vertex of an α-shape (empty for iso-surfaces,
 /// whose vertices have no source particle).
-fn source_speeds(mesh: &Mesh, velocity: Option<&[[f64; 3]]>) -> Vec<f32> {
+fn source_speeds(mesh: &Mesh, velocity: Option<&[Vec<f64>; 3]>) -> Vec<f32> {
     match velocity {
-        Some(v) if mesh.source.len() == mesh.vertices.len() => mesh
+        Some([vx, vy, vz]) if mesh.source.len() == mesh.vertices.len() => mesh
             .source
             .iter()
             .map(|&i| {
-                let u = v[i as usize];
-                (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt() as f32
+                let i = i as usize;
+                (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]).sqrt() as f32
             })
             .collect(),
         _ => Vec::new(),

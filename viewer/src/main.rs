@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use sph_h5part::StepSelection;
 use sph_viewer::{
     record, ComputedOverlays, DropletTable, FileOverlays, RecordParams, Slab, SurfaceKind,
 };
@@ -33,9 +34,10 @@ struct RecordArgs {
     input: PathBuf,
     #[arg(long)]
     output: PathBuf,
-    /// Inclusive step range `A..B` (or one step `A`).
+    /// Steps: `N`, `A:B` (inclusive), `A:`, `:B`, `A:B:S` (stride S) or a comma-separated
+    /// list, e.g. `0:100:10,150`; default all.
     #[arg(long)]
-    steps: Option<String>,
+    steps: Option<StepSelection>,
     /// Record every K-th step of the range.
     #[arg(long, default_value_t = 1)]
     stride: usize,
@@ -88,18 +90,6 @@ enum SurfaceArg {
     None,
 }
 
-fn parse_steps(text: &str) -> anyhow::Result<(u64, u64)> {
-    let parse = |s: &str| {
-        s.trim()
-            .parse::<u64>()
-            .with_context(|| format!("bad step `{s}`"))
-    };
-    match text.split_once("..") {
-        Some((a, b)) => Ok((parse(a)?, parse(b)?)),
-        None => parse(text).map(|a| (a, a)),
-    }
-}
-
 fn parse_slab(text: &str) -> anyhow::Result<Slab> {
     let parts: Vec<&str> = text.split(':').collect();
     let [axis, center, width] = parts[..] else {
@@ -125,7 +115,7 @@ fn parse_slab(text: &str) -> anyhow::Result<Slab> {
 fn run(cli: Cli) -> anyhow::Result<()> {
     let Command::Record(args) = cli.command;
     let mut params = RecordParams::new(&args.input, &args.output);
-    params.steps = args.steps.as_deref().map(parse_steps).transpose()?;
+    params.steps = args.steps;
     params.stride = args.stride;
     params.selection.decimate = args.decimate;
     params.selection.slab = args.slab.as_deref().map(parse_slab).transpose()?;

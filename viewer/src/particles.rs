@@ -1,20 +1,26 @@
 //! The particle layers of one step — liquid particles, a slab of gas, walls — read by
 //! streaming: the `phase` (and slab coordinate, and `id`) columns are scanned in chunks to build
 //! one selection mask and the layer of each selected particle, then only the selected
-//! particles' positions and velocities are read. `phase` is read once per step.
+//! particles' positions and velocities are read through `sph-h5part`'s masked reader
+//! ([`StepReader::read_particles`]). The shown particles depend on id and slab as well as on
+//! phase, so the mask is built here rather than by [`StepReader::phase_mask`], in the same one
+//! pass over `phase`.
 
-use sph_h5part::{Reader, StepReader};
+use sph_h5part::schema::{
+    ID, PHASE, PHASE_GAS, PHASE_LIQUID, PHASE_WALL, POSITION, VELOCITY, VX, VY, VZ,
+};
+use sph_h5part::{Columns, ParticleSet, Reader, StepReader};
 
 use crate::error::{Error, Result};
 
 /// Which particles a recording shows, and how many of them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ParticleSelection {
-    /// The `phase` value of the liquid (1 in the suite's files).
+    /// The `phase` value of the liquid ([`PHASE_LIQUID`] in the suite's files).
     pub liquid_phase: u8,
-    /// The `phase` value of the gas (0).
+    /// The `phase` value of the gas ([`PHASE_GAS`]).
     pub gas_phase: u8,
-    /// The `phase` value of walls (2).
+    /// The `phase` value of walls ([`PHASE_WALL`]).
     pub wall_phase: u8,
     /// Keep one liquid (and gas) particle in `decimate`, chosen by particle id so the same
     /// particles are shown in every step.
@@ -35,9 +41,9 @@ pub struct Slab {
 impl Default for ParticleSelection {
     fn default() -> Self {
         ParticleSelection {
-            liquid_phase: 1,
-            gas_phase: 0,
-            wall_phase: 2,
+            liquid_phase: PHASE_LIQUID,
+            gas_phase: PHASE_GAS,
+            wall_phase: PHASE_WALL,
             decimate: 1,
             slab: None,
         }
@@ -82,7 +88,7 @@ pub fn read_step_particles(
     cell_volume: f64,
 ) -> Result<StepParticles> {
     let n = step.len()?;
-    for name in ["x", "y", "z", "phase"] {
+    for name in POSITION.into_iter().chain([PHASE]) {
         if !step.has(name) {
             return Err(Error::Input(sph_h5part::Error::MissingDataset {
                 path: reader.path().to_path_buf(),
@@ -91,18 +97,18 @@ pub fn read_step_particles(
             }));
         }
     }
-    let has_ids = step.has("id");
-    let slab_name = selection.slab.map(|s| ["x", "y", "z"][s.axis]);
+    let has_ids = step.has(ID);
+    let slab_name = selection.slab.map(|s| POSITION[s.axis]);
     let decimate = selection.decimate.max(1);
     // One pass over the small columns builds the masks; no position column is held whole.
     let mut liquid_all = vec![false; n];
     let mut shown = vec![false; n];
     // The layer of each shown particle, in index order (the order masked reads return).
     let mut layers: Vec<Kind> = Vec::new();
-    step.for_each_chunk::<u8>("phase", CHUNK, |offset, phases| {
+    step.for_each_chunk::<u8>(PHASE, CHUNK, |offset, phases| {
         let range = offset..offset + phases.len();
         let ids = if has_ids {
-            step.read_range::<u64>("id", range.clone())?
+            step.read_range::<u64>(ID, range.clone())?
         } else {
             (range.start as u64..range.end as u64).collect()
         };
@@ -135,25 +141,31 @@ pub fn read_step_particles(
         Ok(())
     })?;
 
-    let liquid_volume = if step.has("m") && step.has("rho") {
-        let m = step.read_masked::<f64>("m", &liquid_all)?;
-        let rho = step.read_masked::<f64>("rho", &liquid_all)?;
-        m.iter().zip(&rho).map(|(m, r)| m / r).sum()
-    } else {
-        liquid_all.iter().filter(|&&l| l).count() as f64 * cell_volume
+    let volumes = Columns {
+        mass: true,
+        density: true,
+        ..Columns::positions(0)
+    };
+    let liquid_volume = match step.read_particles(&liquid_all, volumes)? {
+        ParticleSet {
+            mass: Some(m),
+            density: Some(rho),
+            ..
+        } => m.iter().zip(&rho).map(|(m, r)| m / r).sum(),
+        _ => liquid_all.iter().filter(|&&l| l).count() as f64 * cell_volume,
     };
     drop(liquid_all);
 
-    let read = |name: &str| step.read_masked::<f64>(name, &shown);
-    let (x, y, z) = (read("x")?, read("y")?, read("z")?);
-    let velocity = |name: &str| -> Result<Vec<f64>> {
-        if step.has(name) {
-            Ok(read(name)?)
-        } else {
-            Ok(vec![0.0; x.len()])
-        }
+    let shown_columns = Columns {
+        velocity: true,
+        ..Columns::positions(3)
     };
-    let (vx, vy, vz) = (velocity("vx")?, velocity("vy")?, velocity("vz")?);
+    let set = step.read_particles(&shown, shown_columns)?;
+    let speed = |k: usize| {
+        set.velocity.as_ref().map_or(0.0, |[vx, vy, vz]| {
+            (vx[k] * vx[k] + vy[k] * vy[k] + vz[k] * vz[k]).sqrt()
+        })
+    };
     let mut out = StepParticles {
         liquid_volume,
         ..StepParticles::default()
@@ -166,29 +178,23 @@ pub fn read_step_particles(
         };
         layer
             .positions
-            .push([x[k] as f32, y[k] as f32, z[k] as f32]);
-        let speed = (vx[k] * vx[k] + vy[k] * vy[k] + vz[k] * vz[k]).sqrt();
-        layer.speeds.push(speed as f32);
+            .push([set.x[k] as f32, set.y[k] as f32, set.z[k] as f32]);
+        layer.speeds.push(speed(k) as f32);
     }
     Ok(out)
 }
 
 /// The largest particle speed in `step`, streamed in chunks (for a colour scale that means the
-/// same in every step).
+/// same in every step). Speeds are those of the layers: 0 without all of `vx vy vz`.
 pub fn max_speed(step: &StepReader) -> Result<f64> {
-    if !(step.has("vx") && step.has("vy")) {
+    if !VELOCITY.iter().all(|n| step.has(n)) {
         return Ok(0.0);
     }
-    let has_vz = step.has("vz");
     let mut max: f64 = 0.0;
-    step.for_each_chunk::<f64>("vx", CHUNK, |offset, vx| {
+    step.for_each_chunk::<f64>(VX, CHUNK, |offset, vx| {
         let range = offset..offset + vx.len();
-        let vy = step.read_range::<f64>("vy", range.clone())?;
-        let vz = if has_vz {
-            step.read_range::<f64>("vz", range)?
-        } else {
-            vec![0.0; vx.len()]
-        };
+        let vy = step.read_range::<f64>(VY, range.clone())?;
+        let vz = step.read_range::<f64>(VZ, range)?;
         for k in 0..vx.len() {
             let s = (vx[k] * vx[k] + vy[k] * vy[k] + vz[k] * vz[k]).sqrt();
             if s.is_finite() {

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use rerun::{Color, RecordingStream, RecordingStreamBuilder};
-use sph_h5part::Reader;
+use sph_h5part::{Reader, StepSelection};
 
 use crate::colormap::ColorScale;
 use crate::error::{Error, Result};
@@ -34,9 +34,9 @@ pub mod timeline {
 pub struct RecordParams {
     pub input: PathBuf,
     pub output: PathBuf,
-    /// Inclusive range of step indices (`None`: every step).
-    pub steps: Option<(u64, u64)>,
-    /// Record every `stride`-th step of the range.
+    /// The steps to record (`None`: every step).
+    pub steps: Option<StepSelection>,
+    /// Record every `stride`-th step of the selection.
     pub stride: usize,
     pub liquid_particles: bool,
     pub gas_slice: bool,
@@ -97,17 +97,18 @@ pub fn record(
         path: input.to_path_buf(),
         message,
     };
-    let steps: Vec<u64> = reader
-        .steps()?
-        .into_iter()
-        .filter(|s| params.steps.is_none_or(|(a, b)| (a..=b).contains(s)))
-        .step_by(params.stride.max(1))
-        .collect();
+    let available = reader.steps()?;
+    let selected = match &params.steps {
+        Some(selection) => selection.select(&available),
+        None => available,
+    };
+    let steps: Vec<u64> = selected.into_iter().step_by(params.stride.max(1)).collect();
     if steps.is_empty() {
-        return Err(params_error(format!(
-            "no steps in the range {:?}",
-            params.steps
-        )));
+        let wanted = params
+            .steps
+            .as_ref()
+            .map_or_else(|| "the file".to_string(), |s| format!("--steps {s}"));
+        return Err(params_error(format!("no steps in {wanted}")));
     }
     if let Some(slab) = params.selection.slab {
         if slab.axis > 2 {

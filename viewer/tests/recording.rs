@@ -182,7 +182,7 @@ fn surfaces_droplets_and_their_series_are_recorded() {
     write_series(&input, 3);
     let output = dir.path().join("overlays.rrd");
     let mut params = RecordParams::new(&input, &output);
-    params.steps = Some((1, 2));
+    params.steps = Some("1:2".parse().unwrap());
     let summary = record(&params, &mut FixedOverlays, &mut |_, _| {}).unwrap();
     assert_eq!(summary.droplet_counts, vec![(1, 1), (2, 2)]);
     let seen = decode(&output);
@@ -215,7 +215,7 @@ fn bad_input_leaves_no_recording() {
     let input = dir.path().join("disc.h5part");
     write_series(&input, 2);
     let mut params = RecordParams::new(&input, &output);
-    params.steps = Some((5, 9));
+    params.steps = Some("5:9".parse().unwrap());
     let err = record(&params, &mut NoOverlays, &mut |_, _| {})
         .unwrap_err()
         .to_string();

@@ -19,9 +19,9 @@
 // `!(x > 0.0)` is deliberate in value checks: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::fields::{ID_FIELD, PHASE_FIELD};
 use super::IoError;
 use crate::math::Real;
+use sph_h5part::schema::{self, ID, M, PHASE, VX, VY, VZ, X, Y, Z};
 use sph_h5part::{AttrValue, Reader, Writer, WriterOptions};
 use std::path::Path;
 
@@ -78,17 +78,7 @@ pub fn extrude(
         ));
     }
     let s = r.step(index)?;
-    for name in [
-        "x",
-        "y",
-        "z",
-        "vx",
-        "vy",
-        "vz",
-        "m",
-        PHASE_FIELD.0,
-        ID_FIELD.0,
-    ] {
+    for name in [X, Y, Z, VX, VY, VZ, M, PHASE, ID] {
         if !s.has(name) {
             return Err(bad(input, format!("step {index} has no dataset {name}")));
         }
@@ -121,7 +111,7 @@ pub fn extrude(
     for info in s.datasets()? {
         let name = info.name.as_str();
         match name {
-            "z" | "vz" | "az" => {
+            Z | VZ | schema::AZ => {
                 let mut dw = out.create_dataset::<Real>(name, total)?;
                 let mut buf = Vec::with_capacity(chunk_len.max(1));
                 for k in 0..layers {
@@ -129,7 +119,7 @@ pub fn extrude(
                     while left > 0 {
                         let m = left.min(chunk_len.max(1));
                         buf.clear();
-                        let v = if name == "z" { (k as Real + 0.5) * dx } else { 0.0 };
+                        let v = if name == Z { (k as Real + 0.5) * dx } else { 0.0 };
                         buf.resize(m, v);
                         dw.append(&buf)?;
                         left -= m;
@@ -137,8 +127,8 @@ pub fn extrude(
                 }
                 dw.finish()?;
             }
-            n_ if n_ == ID_FIELD.0 => {
-                let mut dw = out.create_dataset::<u64>(ID_FIELD.0, total)?;
+            ID => {
+                let mut dw = out.create_dataset::<u64>(ID, total)?;
                 let mut buf = Vec::with_capacity(chunk_len.max(1));
                 for k in 0..layers {
                     let mut start = 0;
@@ -153,18 +143,18 @@ pub fn extrude(
                 dw.finish()?;
                 let mut src = out.create_dataset::<u64>("source_id", total)?;
                 for _ in 0..layers {
-                    s.for_each_chunk::<u64>(ID_FIELD.0, chunk_len, |_, c| src.append(c))?;
+                    s.for_each_chunk::<u64>(ID, chunk_len, |_, c| src.append(c))?;
                 }
                 src.finish()?;
             }
-            n_ if n_ == PHASE_FIELD.0 => {
+            PHASE => {
                 let mut dw = out.create_dataset::<u8>(name, total)?;
                 for _ in 0..layers {
                     s.for_each_chunk::<u8>(name, chunk_len, |_, c| dw.append(c))?;
                 }
                 dw.finish()?;
             }
-            "m" => {
+            M => {
                 let mut dw = out.create_dataset::<Real>(name, total)?;
                 let mut buf = Vec::with_capacity(chunk_len.max(1));
                 for k in 0..layers {

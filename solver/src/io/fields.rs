@@ -1,13 +1,15 @@
-//! The fields an output step holds, as one declarative table (name, unit, accessor, restart
-//! setter), so the writer and the restart reader cannot drift apart. Adding a field is one row.
+//! How the particle state maps onto the floating-point columns of the file schema
+//! ([`sph_h5part::schema`], which owns their names, types and units): one row per column, an
+//! accessor for output and a setter for restart, so the writer and the restart reader cannot
+//! drift apart. Adding a field is a column in the schema and one row here.
 
 use crate::math::Real;
 use crate::particles::{Particles, PhaseTable};
+use sph_h5part::schema::{column, Column};
 
-/// A per-particle `f64` column.
+/// A floating-point column and how it is read from and restored into the state.
 pub struct RealField<const D: usize> {
-    pub name: &'static str,
-    pub unit: &'static str,
+    pub column: Column,
     pub get: fn(&Particles<D>, &PhaseTable, usize) -> Real,
     /// Restores the column on restart. ρ and p are recomputed by the first step, but a restart
     /// into a new directory writes the state it starts from as its Step#0.
@@ -42,85 +44,77 @@ fn set_acc<const D: usize>(p: &mut Particles<D>, i: usize, d: usize, v: Real) {
     }
 }
 
-/// The `f64` columns of an output step. `ax ay az` are the accelerations of the state, which a
-/// restart needs for the first half-kick to continue bitwise identically.
+/// One row per column of [`sph_h5part::schema::REAL_COLUMNS`], in its order.
 pub fn real_fields<const D: usize>() -> Vec<RealField<D>> {
     vec![
         RealField {
-            name: "x",
-            unit: "m",
+            column: column::X,
             get: |p, _, i| component(&p.pos[i], 0),
             set: |p, i, v| set_pos(p, i, 0, v),
         },
         RealField {
-            name: "y",
-            unit: "m",
+            column: column::Y,
             get: |p, _, i| component(&p.pos[i], 1),
             set: |p, i, v| set_pos(p, i, 1, v),
         },
         RealField {
-            name: "z",
-            unit: "m",
+            column: column::Z,
             get: |p, _, i| component(&p.pos[i], 2),
             set: |p, i, v| set_pos(p, i, 2, v),
         },
         RealField {
-            name: "vx",
-            unit: "m/s",
+            column: column::VX,
             get: |p, ph, i| fluid_velocity(p, ph, i, 0),
             set: |p, i, v| set_vel(p, i, 0, v),
         },
         RealField {
-            name: "vy",
-            unit: "m/s",
+            column: column::VY,
             get: |p, ph, i| fluid_velocity(p, ph, i, 1),
             set: |p, i, v| set_vel(p, i, 1, v),
         },
         RealField {
-            name: "vz",
-            unit: "m/s",
+            column: column::VZ,
             get: |p, ph, i| fluid_velocity(p, ph, i, 2),
             set: |p, i, v| set_vel(p, i, 2, v),
         },
         RealField {
-            name: "ax",
-            unit: "m/s^2",
+            column: column::AX,
             get: |p, _, i| component(&p.acc[i], 0),
             set: |p, i, v| set_acc(p, i, 0, v),
         },
         RealField {
-            name: "ay",
-            unit: "m/s^2",
+            column: column::AY,
             get: |p, _, i| component(&p.acc[i], 1),
             set: |p, i, v| set_acc(p, i, 1, v),
         },
         RealField {
-            name: "az",
-            unit: "m/s^2",
+            column: column::AZ,
             get: |p, _, i| component(&p.acc[i], 2),
             set: |p, i, v| set_acc(p, i, 2, v),
         },
         RealField {
-            name: "rho",
-            unit: "kg/m^D",
+            column: column::RHO,
             get: |p, _, i| p.rho[i],
             set: |p, i, v| p.rho[i] = v,
         },
         RealField {
-            name: "p",
-            unit: "Pa",
+            column: column::P,
             get: |p, _, i| p.p[i],
             set: |p, i, v| p.p[i] = v,
         },
         RealField {
-            name: "m",
-            unit: "kg",
+            column: column::M,
             get: |p, _, i| p.mass[i],
             set: |p, i, v| p.mass[i] = v,
         },
     ]
 }
 
-/// Name and unit of the integer columns (`phase` u8, `id` u64).
-pub const PHASE_FIELD: (&str, &str) = ("phase", "index into phase_names");
-pub const ID_FIELD: (&str, &str) = ("id", "persistent particle id");
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn one_row_per_schema_column_in_order() {
+        let columns: Vec<_> = super::real_fields::<3>().iter().map(|f| f.column).collect();
+        assert_eq!(columns, sph_h5part::schema::REAL_COLUMNS);
+    }
+}

@@ -1,5 +1,5 @@
-//! Output and restart through `sph-h5part` (DESIGN.md §2 layout and attributes), and the 2D → 3D
-//! extrusion of a state ([`extrude`]).
+//! Output and restart through `sph-h5part`, in the columns of its [`sph_h5part::schema`]
+//! ([`fields`] maps the state onto them), and the 2D → 3D extrusion of a state ([`extrude`]).
 
 pub mod extrude;
 pub mod fields;

@@ -1,11 +1,13 @@
 //! The output series of a run: one H5Part file `<case name>.h5part` in the output directory,
-//! with the file attributes of DESIGN.md §2, growing one complete step at a time.
+//! with the case's file attributes, growing one complete step at a time; the columns of each
+//! step are those of [`sph_h5part::schema`].
 
-use super::fields::{real_fields, ID_FIELD, PHASE_FIELD};
+use super::fields::real_fields;
 use super::IoError;
 use crate::case::Case;
 use crate::math::Real;
 use crate::particles::{Particles, PhaseTable};
+use sph_h5part::schema;
 use sph_h5part::{Writer, WriterOptions};
 use std::path::{Path, PathBuf};
 
@@ -33,7 +35,7 @@ pub fn open_series_at(path: &Path, case: &Case, phases: &PhaseTable) -> Result<W
     w.set_attr("kernel", case.kernel.name())?;
     w.set_attr("h", case.h())?;
     let names: Vec<String> = phases.phases.iter().map(|p| p.name.clone()).collect();
-    w.set_attr("phase_names", names)?;
+    w.set_attr(schema::PHASE_NAMES_ATTR, names)?;
     let rho: Vec<Real> = phases.phases.iter().map(|p| p.rest_density).collect();
     w.set_attr("phase_rest_density", rho)?;
     let eta: Vec<Real> = phases.phases.iter().map(|p| p.viscosity).collect();
@@ -47,6 +49,9 @@ pub fn open_series_at(path: &Path, case: &Case, phases: &PhaseTable) -> Result<W
     w.set_attr("case_toml", case.source_text.as_str())?;
     Ok(w)
 }
+
+/// The state's `Real` is the schema's element type, so columns are written without conversion.
+const _: fn(Real) -> schema::Real = |v| v;
 
 /// Write the owned particles as output step `index`, with the step attributes `extra` (the
 /// permeable boundaries' cumulative in/out counts and masses).
@@ -65,15 +70,11 @@ pub fn write_step<const D: usize>(
     for f in real_fields::<D>() {
         buf.clear();
         buf.extend((0..n).map(|i| (f.get)(parts, phases, i)));
-        step.write(f.name, &buf)?;
+        step.write(f.column.name, &buf)?;
     }
-    step.write(PHASE_FIELD.0, &parts.phase[..n])?;
-    step.write(ID_FIELD.0, &parts.particle_id[..n])?;
-    let units: Vec<String> = real_fields::<D>()
-        .iter()
-        .map(|f| format!("{}={}", f.name, f.unit))
-        .collect();
-    step.set_attr("units", units)?;
+    step.write(schema::PHASE, &parts.phase[..n])?;
+    step.write(schema::ID, &parts.particle_id[..n])?;
+    step.set_attr(schema::UNITS_ATTR, schema::units())?;
     for (name, value) in extra {
         step.set_attr(name, value.clone())?;
     }

@@ -1,11 +1,11 @@
 //! Reading a state back from an output step (restart).
 
-use super::fields::{real_fields, ID_FIELD, PHASE_FIELD};
+use super::fields::real_fields;
 use super::IoError;
 use crate::case::{Case, CaseError};
 use crate::math::Real;
 use crate::particles::Particles;
-use sph_h5part::Reader;
+use sph_h5part::{schema, Reader};
 use std::path::{Path, PathBuf};
 
 /// The one `*.h5part` series in `dir`.
@@ -71,20 +71,20 @@ pub fn read_state<const D: usize>(series: &Path, index: u64) -> Result<StoredSta
     let s = r.step(index)?;
     let n = s.len()?;
     let mut p = Particles::<D>::default();
-    let phase: Vec<u8> = s.read(PHASE_FIELD.0)?;
-    let id: Vec<u64> = s.read(ID_FIELD.0)?;
+    let phase: Vec<u8> = s.read(schema::PHASE)?;
+    let id: Vec<u64> = s.read(schema::ID)?;
     for i in 0..n {
         p.push([0.0; D], [0.0; D], 0.0, phase[i], id[i]);
     }
     for f in real_fields::<D>() {
-        let col: Vec<Real> = s.read(f.name)?;
+        let col: Vec<Real> = s.read(f.column.name)?;
         for (i, &v) in col.iter().enumerate() {
             if !v.is_finite() {
                 return Err(IoError::Restart {
                     path: series.to_path_buf(),
                     problem: format!(
                         "step {index}, dataset {}: non-finite value at row {i}",
-                        f.name
+                        f.column.name
                     ),
                 });
             }

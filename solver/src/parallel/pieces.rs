@@ -10,7 +10,7 @@
 
 use super::spec::OutputSplit;
 use crate::case::Case;
-use crate::io::fields::{real_fields, ID_FIELD, PHASE_FIELD};
+use crate::io::fields::real_fields;
 use crate::io::output::{open_series_at, write_step};
 use crate::io::IoError;
 use crate::math::{Real, Vector};
@@ -20,7 +20,7 @@ use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use mpi::Count;
 use serde::{Deserialize, Serialize};
-use sph_h5part::{Reader, Writer};
+use sph_h5part::{schema, Reader, Writer};
 use std::path::{Path, PathBuf};
 
 /// The manifest of a parallel run's output.
@@ -399,19 +399,19 @@ pub fn read_share<const D: usize>(
         let hi = b.min(offset + len);
         if lo < hi {
             let range = lo - offset..hi - offset;
-            let phase: Vec<u8> = s.read_range(PHASE_FIELD.0, range.clone())?;
-            let id: Vec<u64> = s.read_range(ID_FIELD.0, range.clone())?;
+            let phase: Vec<u8> = s.read_range(schema::PHASE, range.clone())?;
+            let id: Vec<u64> = s.read_range(schema::ID, range.clone())?;
             let base = p.n_real;
             for (ph, id) in phase.iter().zip(&id) {
                 p.push([0.0; D], [0.0; D], 0.0, *ph, *id);
             }
             for f in real_fields::<D>() {
-                let col: Vec<Real> = s.read_range(f.name, range.clone())?;
+                let col: Vec<Real> = s.read_range(f.column.name, range.clone())?;
                 for (k, &v) in col.iter().enumerate() {
                     if !v.is_finite() {
                         return Err(io_err(
                             &files[0],
-                            format!("step {index}, dataset {}: non-finite value", f.name),
+                            format!("step {index}, dataset {}: non-finite value", f.column.name),
                         ));
                     }
                     (f.set)(&mut p, base + k, v);
