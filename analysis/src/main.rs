@@ -14,7 +14,7 @@ use sph_analysis::{
     DropletFileWriter, Params, StatsFilter, TrackParams, Tracker, AXIS_NAMES,
 };
 use sph_h5part::schema::{PHASE_LIQUID, PHASE_WALL};
-use sph_h5part::StepSelection;
+use sph_h5part::{StepSelection, STEP_SELECTION_HELP};
 
 #[derive(Parser)]
 #[command(
@@ -99,9 +99,7 @@ enum Command {
 
 #[derive(Args)]
 struct AnalysisArgs {
-    /// Steps: `N`, `A:B` (inclusive), `A:`, `:B`, `A:B:S` (stride S) or a comma-separated
-    /// list, e.g. `0:100:10,150`; default all.
-    #[arg(long)]
+    #[arg(long, help = STEP_SELECTION_HELP)]
     steps: Option<StepSelection>,
     /// Link length in units of dx.
     #[arg(long, default_value_t = 1.5)]

@@ -37,7 +37,7 @@ pub use inspect::{inspect, Inspection, StepSummary};
 pub use merge::merge;
 pub use particles::{Columns, ParticleSet, PhaseMask};
 pub use read::{DatasetInfo, Reader, StepReader, DEFAULT_READ_CHUNK};
-pub use steps::{StepSelection, StepSelectionError, STEP_SELECTION_SYNTAX};
+pub use steps::{StepSelection, StepSelectionError, STEP_SELECTION_HELP, STEP_SELECTION_SYNTAX};
 pub use types::{AttrValue, DType, Element};
 pub use write::{DatasetWriter, StepWriter, Writer, WriterOptions};
 

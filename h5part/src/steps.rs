@@ -7,9 +7,15 @@
 use std::fmt;
 use std::str::FromStr;
 
-/// The syntax, for `--help` texts and error messages.
+/// The syntax, for error messages.
 pub const STEP_SELECTION_SYNTAX: &str =
-    "N, A:B (inclusive), A:, :B, A:B:S (stride S), or a comma-separated list, e.g. 0:100:10,150";
+    "`N`, `A:B` (inclusive), `A:`, `:B`, `A:B:S` (stride S) or a comma-separated list, e.g. \
+     `0:100:10,150`";
+
+/// The `--help` text of every command's `--steps`.
+pub const STEP_SELECTION_HELP: &str =
+    "Steps: `N`, `A:B` (inclusive), `A:`, `:B`, `A:B:S` (stride S) or a comma-separated list, \
+     e.g. `0:100:10,150` [default: every step]";
 
 /// A set of step indices, parsed from the syntax of the module doc.
 #[derive(Clone, Debug, PartialEq, Eq)]

@@ -4,7 +4,7 @@
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use sph_h5part::StepSelection;
+use sph_h5part::{StepSelection, STEP_SELECTION_HELP};
 use sph_surface::alpha3::{alpha_shape_3d_regularized, alpha_shape_3d_with_repair};
 use sph_surface::check::{check_mesh, distance_stats, Analytic, MeshReport};
 use sph_surface::iso::{iso_surface, IsoParams};
@@ -31,9 +31,7 @@ struct Cli {
 struct Input {
     /// H5Part file (needs x, y, z, phase and the `dx` attribute or --dx).
     input: PathBuf,
-    /// Steps: `N`, `A:B` (inclusive), `A:`, `:B`, `A:B:S` (stride S) or a comma-separated
-    /// list (default: every step); with more than one, --output must contain `{step}`.
-    #[arg(long, alias = "step")]
+    #[arg(long, alias = "step", help = STEP_SELECTION_HELP)]
     steps: Option<StepSelection>,
     /// Phase to mesh: a name from the file's `phase_names` or a numeric id.
     #[arg(long, default_value = "liquid")]

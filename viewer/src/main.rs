@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use sph_h5part::StepSelection;
+use sph_h5part::{StepSelection, STEP_SELECTION_HELP};
 use sph_viewer::{
     record, ComputedOverlays, DropletTable, FileOverlays, RecordParams, Slab, SurfaceKind,
 };
@@ -34,9 +34,7 @@ struct RecordArgs {
     input: PathBuf,
     #[arg(long)]
     output: PathBuf,
-    /// Steps: `N`, `A:B` (inclusive), `A:`, `:B`, `A:B:S` (stride S) or a comma-separated
-    /// list, e.g. `0:100:10,150`; default all.
-    #[arg(long)]
+    #[arg(long, help = STEP_SELECTION_HELP)]
     steps: Option<StepSelection>,
     /// Record every K-th step of the range.
     #[arg(long, default_value_t = 1)]
