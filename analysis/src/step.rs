@@ -3,9 +3,10 @@
 //! Memory: the `phase` column is streamed in chunks into one boolean mask of the full length
 //! ([`StepReader::phase_mask`]); positions, velocities, masses, densities and ids are read only
 //! for the selected particles ([`StepReader::read_particles`]), so memory is O(N bytes for the
-//! mask + selection + chunk). Wall particles are streamed in chunks through a second mask and
-//! only those within the link length of the liquid's bounding box are kept. With [`Params::slabs`] set, the labelling and the records run
-//! out of core (see [`crate::slabs`]): only one slab's positions are in memory at a time.
+//! mask + selection + chunk). Wall particles are streamed in chunks through a mask of their own
+//! (N bytes more) and only those within the link length of the liquid's bounding box are kept.
+//! With [`Params::slabs`] set, the labelling and the records run out of core (see
+//! [`crate::slabs`]): only one slab's positions are in memory at a time.
 
 use sph_h5part::schema::{PHASE_LIQUID, PHASE_WALL, POSITION};
 use sph_h5part::{Columns, ParticleSet, Reader, StepReader};

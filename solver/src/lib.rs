@@ -4,7 +4,7 @@
 //! search, the physics of DESIGN.md §3 and time integration, and writes its output through
 //! `sph-h5part`. It does not own surface extraction, droplet analysis or visualization.
 //!
-//! Layers, bottom up: [`math`] (the `Real` type and `D`-vectors, the one numeric seam),
+//! Layers, bottom up: [`math`] (the `Real` type and `D`-vectors, the crate's numeric seam),
 //! [`kernel`] (kernels as type parameters), [`particles`] (SoA state, phase table), [`grid`],
 //! [`cells`] (cell list, compaction in cell order), [`halo`] (ghosts), [`pairs`] (pair lists and
 //! their brute-force twin), [`physics`] (the passes), [`sim`] (the time loop, blow-up guard).

@@ -1,8 +1,10 @@
-//! The one seam for numeric choices: the real type and the fixed-size vectors of dimension `D`.
+//! This crate's numeric seam: the real type and the fixed-size vectors of dimension `D`.
 //!
 //! Every module takes the spatial dimension as a const generic `D` (2 or 3) and stores vectors as
 //! `Vector<D> = [Real; D]`; the compiler unrolls the component loops, so a 2D run never pays for
 //! a third component. Nothing else in the crate spells `f64` or `[f64; 3]` for physics values.
+//! The output writes `Real` columns as they are, so `Real` is the file schema's
+//! [`sph_h5part::schema::Real`] (checked at compile time in [`crate::io::output`]).
 
 /// The floating-point type of every physical quantity.
 pub type Real = f64;

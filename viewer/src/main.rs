@@ -36,7 +36,7 @@ struct RecordArgs {
     output: PathBuf,
     #[arg(long, help = STEP_SELECTION_HELP)]
     steps: Option<StepSelection>,
-    /// Record every K-th step of the range.
+    /// Record every K-th step of the selection.
     #[arg(long, default_value_t = 1)]
     stride: usize,
     /// Show one particle in K (chosen by particle id, the same in every step).

@@ -25,7 +25,7 @@ pub struct ParticleSelection {
     /// Keep one liquid (and gas) particle in `decimate`, chosen by particle id so the same
     /// particles are shown in every step.
     pub decimate: u64,
-    /// The gas slab: particles with |coordinate[axis] − center| ≤ half_width. In a 2D run the
+    /// The gas slab: particles with `|coordinate[axis] − center| ≤ half_width`. In a 2D run the
     /// whole plane is the slab.
     pub slab: Option<Slab>,
 }
