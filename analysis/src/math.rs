@@ -35,8 +35,8 @@ impl Dim {
     }
 }
 
-/// Axis names in order, used in CLI parsing and messages.
-pub const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
+/// Axis names in order, used in CLI parsing and messages: the position columns' names.
+pub const AXIS_NAMES: [&str; 3] = sph_h5part::schema::POSITION;
 
 /// Periodic axes of the domain: for each axis the interval `[lo, hi)` that repeats, or `None`.
 ///
