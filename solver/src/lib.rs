@@ -5,7 +5,7 @@
 //! `sph-h5part`. It does not own surface extraction, droplet analysis or visualization.
 //!
 //! Layers, bottom up (a module uses only those before it):
-//! - [`math`] (the `Real` type and `D`-vectors, the crate's one numeric seam), [`kernel`]
+//! - [`math`] (the `Real` type and `D`-vectors, the crate's numeric seam), [`kernel`]
 //!   (kernels as type parameters), [`particles`] (SoA state, phase table);
 //! - [`case`]: the case file as typed specs (geometry, phases, physics keys, inlets and
 //!   outlets, forcing, the `[parallel]` section) and the lattice fill; no runtime state;

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use sph_h5part::{StepSelection, STEP_SELECTION_HELP};
 use sph_viewer::{
     record, ComputedOverlays, DropletTable, FileOverlays, RecordParams, Slab, SurfaceKind,
 };
@@ -33,10 +34,9 @@ struct RecordArgs {
     input: PathBuf,
     #[arg(long)]
     output: PathBuf,
-    /// Inclusive step range `A..B` (or one step `A`).
-    #[arg(long)]
-    steps: Option<String>,
-    /// Record every K-th step of the range.
+    #[arg(long, help = STEP_SELECTION_HELP)]
+    steps: Option<StepSelection>,
+    /// Record every K-th step of the selection.
     #[arg(long, default_value_t = 1)]
     stride: usize,
     /// Show one particle in K (chosen by particle id, the same in every step).
@@ -88,18 +88,6 @@ enum SurfaceArg {
     None,
 }
 
-fn parse_steps(text: &str) -> anyhow::Result<(u64, u64)> {
-    let parse = |s: &str| {
-        s.trim()
-            .parse::<u64>()
-            .with_context(|| format!("bad step `{s}`"))
-    };
-    match text.split_once("..") {
-        Some((a, b)) => Ok((parse(a)?, parse(b)?)),
-        None => parse(text).map(|a| (a, a)),
-    }
-}
-
 fn parse_slab(text: &str) -> anyhow::Result<Slab> {
     let parts: Vec<&str> = text.split(':').collect();
     let [axis, center, width] = parts[..] else {
@@ -125,7 +113,7 @@ fn parse_slab(text: &str) -> anyhow::Result<Slab> {
 fn run(cli: Cli) -> anyhow::Result<()> {
     let Command::Record(args) = cli.command;
     let mut params = RecordParams::new(&args.input, &args.output);
-    params.steps = args.steps.as_deref().map(parse_steps).transpose()?;
+    params.steps = args.steps;
     params.stride = args.stride;
     params.selection.decimate = args.decimate;
     params.selection.slab = args.slab.as_deref().map(parse_slab).transpose()?;
