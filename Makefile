@@ -25,10 +25,10 @@ demo: setup
 
 # Every validation case at full resolution: docs/validation/README.md and one PNG per case.
 validate: setup
-	cargo run --release -p sph-solver --bin sph-solve -- validate --out docs/validation
+	cargo run --release -p sph-validation --bin sph-validate -- --out docs/validation
 
 # The benchmark programs; their figures go to BENCHMARKS.md.
 bench: setup
-	cargo run --release -p sph-solver --bin sph-solve -- bench
-	cargo run --release -p sph-surface --bin sph-surface -- bench
-	cargo run --release -p sph-analysis --bin sph-analysis -- bench
+	cargo run --release -p sph-bench --bin sph-bench -- solver
+	cargo run --release -p sph-bench --bin sph-bench -- surface
+	cargo run --release -p sph-bench --bin sph-bench -- analysis

@@ -16,9 +16,12 @@
 //!   (CSV tables and PNG plots).
 //! - [`track`] / [`Tracker`]: breakup and coalescence events, trajectories and the breakup
 //!   frequency of wall-attached liquid, by shared particle ids.
+//! - [`commands`]: the `sph-analysis` commands over these (a series' steps → droplet table,
+//!   statistics of droplet tables, tracking).
 
 pub mod ccl;
 pub mod cli;
+pub mod commands;
 pub mod csv;
 pub mod droplet_file;
 pub mod eigen;

@@ -1,18 +1,15 @@
 //! `sph-analysis`: droplets, statistics and tracking from H5Part output (thin shell over the
-//! `sph_analysis` library).
-
-mod bench;
+//! `sph_analysis` library: the arguments are parsed here, the commands are
+//! [`sph_analysis::commands`]).
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use sph_analysis::cli::{parse_bins, parse_periodic, parse_region, StepRange};
-use sph_analysis::{
-    analyze_step_resolved, read_csv, resolve, statistics, write_statistics, Bins, CsvWriter, Dim,
-    DropletFileWriter, Params, StatsFilter, TrackParams, Tracker, AXIS_NAMES,
-};
+use sph_analysis::commands::{self, Plan};
+use sph_analysis::{write_statistics, Dim, Params, StatsFilter, AXIS_NAMES};
 
 #[derive(Parser)]
 #[command(
@@ -88,11 +85,6 @@ enum Command {
         #[arg(long)]
         output_dir: PathBuf,
     },
-    /// Benchmark CCL and records against SciPy (a program, prints figures).
-    Bench(bench::BenchArgs),
-    /// One measurement of the benchmark in a fresh process (used by `bench`).
-    #[command(hide = true)]
-    BenchCase(bench::CaseArgs),
 }
 
 #[derive(Args)]
@@ -159,18 +151,9 @@ impl AnalysisArgs {
     }
 
     /// Opens every input and lists its selected steps.
-    fn plan(&self, inputs: &[PathBuf]) -> Result<Vec<(sph_h5part::Reader, Vec<u64>)>> {
+    fn plan(&self, inputs: &[PathBuf]) -> Result<Plan> {
         let range = self.steps.clone().unwrap_or_else(StepRange::all);
-        let mut plan = Vec::new();
-        for path in inputs {
-            let reader = sph_h5part::Reader::open(path)?;
-            let steps = range.select(&reader.steps()?);
-            plan.push((reader, steps));
-        }
-        if plan.iter().all(|(_, s)| s.is_empty()) {
-            bail!("no step of {inputs:?} is in the selected range");
-        }
-        Ok(plan)
+        Ok(Plan::open(inputs, &range)?)
     }
 
     fn progress(&self, total: usize) -> ProgressBar {
@@ -207,28 +190,13 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             let params = analysis.params()?;
             let plan = analysis.plan(&inputs)?;
-            let bar = analysis.progress(plan.iter().map(|p| p.1.len()).sum());
-            let mut csv = CsvWriter::create(&output)?;
-            let mut h5 = hdf5.as_ref().map(DropletFileWriter::create).transpose()?;
-            let mut droplets = 0;
-            for (reader, steps) in &plan {
-                let resolved = resolve(reader, &params)?;
-                for &step in steps {
-                    let a = analyze_step_resolved(reader, step, &params, &resolved)?;
-                    csv.write(&a.records)?;
-                    if let Some(h5) = h5.as_mut() {
-                        h5.write_step(step, a.time, &a.records)?;
-                    }
-                    droplets += a.records.len();
-                    bar.set_message(format!("step {step}: {} droplets", a.records.len()));
+            let bar = analysis.progress(plan.steps());
+            let droplets =
+                commands::droplets(&plan, &params, &output, hdf5.as_deref(), |step, n| {
+                    bar.set_message(format!("step {step}: {n} droplets"));
                     bar.inc(1);
-                }
-            }
+                })?;
             bar.finish_and_clear();
-            csv.finish()?;
-            if let Some(h5) = h5 {
-                h5.finish()?;
-            }
             println!("{droplets} droplet records written to {}", output.display());
             Ok(())
         }
@@ -244,10 +212,6 @@ fn run(cli: Cli) -> Result<()> {
             output_dir,
             no_plots,
         } => {
-            let mut records = Vec::new();
-            for p in &inputs {
-                records.extend(read_csv(p)?);
-            }
             let steps_filter = match &steps {
                 None => None,
                 Some(r) => Some(
@@ -266,24 +230,12 @@ fn run(cli: Cli) -> Result<()> {
                     .transpose()
                     .map_err(anyhow::Error::msg)?,
             };
-            let (lo, hi, n) = match bins {
-                Some(b) => parse_bins(&b).map_err(anyhow::Error::msg)?,
-                None => {
-                    let dmax = records
-                        .iter()
-                        .filter(|r| filter.accepts(r))
-                        .map(|r| r.diameter)
-                        .fold(0.0f64, f64::max);
-                    let lo = if log_bins { dmax * 1e-2 } else { 0.0 };
-                    (lo, if dmax > 0.0 { dmax * 1.0001 } else { 1.0 }, 20)
-                }
-            };
-            let bins = if log_bins {
-                Bins::logarithmic(lo, hi, n)?
-            } else {
-                Bins::linear(lo, hi, n)?
-            };
-            let stats = statistics(&records, &filter, &bins);
+            let bins = bins
+                .as_deref()
+                .map(parse_bins)
+                .transpose()
+                .map_err(anyhow::Error::msg)?;
+            let stats = commands::stats(&inputs, &filter, bins, log_bins)?;
             println!("{stats}");
             if let Some(dir) = output_dir {
                 for p in write_statistics(&stats, &dir, !no_plots)? {
@@ -301,19 +253,12 @@ fn run(cli: Cli) -> Result<()> {
             let mut params = analysis.params()?;
             params.keep_particle_ids = true;
             let plan = analysis.plan(&inputs)?;
-            let bar = analysis.progress(plan.iter().map(|p| p.1.len()).sum());
-            let mut tracker = Tracker::new(TrackParams { min_shared });
-            for (reader, steps) in &plan {
-                let resolved = resolve(reader, &params)?;
-                for &step in steps {
-                    let a = analyze_step_resolved(reader, step, &params, &resolved)?;
-                    let events = tracker.push(reader.path(), &a)?.len();
-                    bar.set_message(format!("step {step}: {events} events"));
-                    bar.inc(1);
-                }
-            }
+            let bar = analysis.progress(plan.steps());
+            let t = commands::track(&plan, &params, min_shared, |step, events| {
+                bar.set_message(format!("step {step}: {events} events"));
+                bar.inc(1);
+            })?;
             bar.finish_and_clear();
-            let t = tracker.finish();
             let breakups = t
                 .events
                 .iter()
@@ -334,7 +279,5 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Bench(args) => bench::run(&args),
-        Command::BenchCase(args) => bench::run_case(&args),
     }
 }

@@ -602,7 +602,7 @@ mod tests {
     /// and the counted masses balance the domain mass exactly.
     #[test]
     fn crossing_spawns_upstream_and_leaving_deletes() {
-        let case = crate::validation::sample("channel-inlet-outlet-2d", None).unwrap();
+        let case = crate::testing::sample("channel-inlet-outlet-2d", None).unwrap();
         let mut b = PermeableBoundaries::<2>::new(&case);
         let phases = oil();
         let mut parts = Particles::<2>::default();
@@ -645,7 +645,7 @@ mod tests {
     /// forward fluid at (2, 0.1) m/s it takes the extrapolated velocity unchanged.
     #[test]
     fn outlet_buffer_lets_no_fluid_back() {
-        let case = crate::validation::sample("channel-inlet-outlet-2d", None).unwrap();
+        let case = crate::testing::sample("channel-inlet-outlet-2d", None).unwrap();
         let phases = oil();
         for (ahead, expect) in [([-1.0, 0.2], [0.0, 0.2]), ([2.0, 0.1], [2.0, 0.1])] {
             let mut b = PermeableBoundaries::<2>::new(&case);

@@ -12,19 +12,22 @@
 //! [`case`] (case files, geometry, lattice fill), [`io`] (H5Part output and restart through
 //! `sph-h5part`; 2D → 3D extrusion), [`driver`] (dimension × kernel dispatch, the serial run
 //! loop), [`parallel`] (MPI: decomposition, halos, migration, output pieces, restart on any
-//! rank count, scaling benchmark), [`bench`] and [`validation`].
+//! rank count), [`cli`] (the `sph-solve` commands) and, for tests and the crates that validate
+//! and benchmark the solver, `testing` (sample cases and fixtures, the `testing` feature).
+//! The validation cases (`sph-validation`) and the benchmarks (`sph-bench`) are crates of
+//! their own over this API.
 //!
 //! Entry points: [`driver::run`] and [`driver::init`] (the serial run and `sph-solve init`),
 //! [`driver::simulation_from_case`] for a typed [`sim::Simulation`] on in-memory data (tests,
-//! validation), [`bench::run_benchmarks`] and [`validation::run_all`];
-//! [`parallel::run::run`] (what `sph-solve run` calls: the serial driver on one rank, the MPI
-//! run otherwise), [`io::extrude::extrude`] (`sph-solve extrude`) and
-//! [`parallel::bench::scaling`] (`sph-solve bench --mpi-scaling`).
+//! validation, benchmarks), [`parallel::run::run`] (what `sph-solve run` calls: the serial
+//! driver on one rank, the MPI run otherwise), [`parallel::run::distributed_simulation`] (one
+//! rank's share of a case, for the MPI benchmark), [`io::extrude::extrude`]
+//! (`sph-solve extrude`) and [`cli::run`] (the whole command line).
 
-pub mod bench;
 pub mod boundaries;
 pub mod case;
 pub mod cells;
+pub mod cli;
 pub mod driver;
 pub mod grid;
 pub mod halo;
@@ -36,4 +39,5 @@ pub mod parallel;
 pub mod particles;
 pub mod physics;
 pub mod sim;
-pub mod validation;
+#[cfg(any(test, feature = "testing"))]
+pub mod testing;

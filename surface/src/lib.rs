@@ -23,12 +23,15 @@
 //!   robust predicates, symbolic perturbation), with [`delaunay3::check::verify`] as its
 //!   brute-force twin.
 //!
+//! - [`cli`]: the `sph-surface` commands over these.
+//!
 //! Numeric type and dimension seam: [`real`].
 
 pub mod alpha2;
 pub mod alpha3;
 pub mod blocks;
 pub mod check;
+pub mod cli;
 pub mod clouds;
 pub mod delaunay3;
 pub mod error;

@@ -351,7 +351,7 @@ impl Case {
         Ok(case)
     }
 
-    pub(crate) fn invalid(&self, key: impl Into<String>, problem: impl Into<String>) -> CaseError {
+    pub fn invalid(&self, key: impl Into<String>, problem: impl Into<String>) -> CaseError {
         CaseError::Invalid {
             path: self.source_path.clone(),
             key: key.into(),

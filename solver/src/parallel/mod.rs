@@ -1,7 +1,7 @@
 //! The MPI layer of the solver (DESIGN.md §4, issue 5): Cartesian domain decomposition
 //! ([`decomp`]), migration, halo and ghost refresh ([`exchange`]), parallel output pieces and
 //! their manifest ([`pieces`]) and the parallel run loop with restart on any rank count
-//! ([`run`]), and the scaling benchmark ([`bench`](mod@bench)).
+//! ([`run`]).
 //!
 //! A [`Simulation`] runs serially unless an [`Exchange`] is attached
 //! ([`Simulation::attach_exchange`]); the attached exchange makes its grid the search grid of
@@ -29,7 +29,6 @@
 //! Fields a future physics module adds to [`Particles`] must be carried by [`exchange`]'s
 //! migration and halo records as they are by the compaction.
 
-pub mod bench;
 pub mod decomp;
 pub mod exchange;
 pub mod pieces;

@@ -126,7 +126,7 @@ pub struct Simulation<const D: usize, K: Kernel<D>> {
     stencils: Stencils<D>,
     ws: Workspace<D>,
     /// The MPI exchange when this is one rank of a parallel run ([`crate::parallel`]).
-    pub(crate) par: Option<crate::parallel::Exchange<D>>,
+    pub par: Option<crate::parallel::Exchange<D>>,
 }
 
 impl<const D: usize, K: Kernel<D>> Simulation<D, K> {

@@ -4,11 +4,11 @@
 //! code before the fast paths) on two-phase cases with surface tension.
 
 use super::Simulation;
-use crate::bench::two_phase_box_case;
 use crate::case::Case;
 use crate::driver::simulation_from_case;
 use crate::kernel::Wendland;
 use crate::math::{norm, Real, Vector};
+use crate::testing::two_phase_box_case;
 use std::path::Path;
 
 /// max_i |a_i − b_i| / max_i |b_i| (0 when both are zero, as the velocities of a start from

@@ -6,11 +6,11 @@
 
 use super::cases::ValidationError;
 use super::{Check, Measurement, Plot, Series, Unit};
-use crate::case::Case;
-use crate::driver::simulation_from_case;
-use crate::kernel::{Kernel, Wendland};
-use crate::math::{norm, Real, Vector};
-use crate::sim::Simulation;
+use sph_solver::case::Case;
+use sph_solver::driver::simulation_from_case;
+use sph_solver::kernel::{Kernel, Wendland};
+use sph_solver::math::{norm, Real, Vector};
+use sph_solver::sim::Simulation;
 use std::f64::consts::PI;
 use std::time::Instant;
 
@@ -25,7 +25,7 @@ pub use oscillation::{fit_damped_oscillation, mode_of, oscillating_droplet, Damp
 
 type Sim<const D: usize> = Simulation<D, Wendland>;
 
-fn blow_up(case: &Case) -> impl Fn(crate::sim::BlowUp) -> ValidationError + '_ {
+fn blow_up(case: &Case) -> impl Fn(sph_solver::sim::BlowUp) -> ValidationError + '_ {
     move |b| ValidationError::BlowUp {
         case: case.name.clone(),
         blow_up: b,
@@ -57,7 +57,7 @@ fn surface_tension_of(case: &Case) -> Real {
 }
 
 fn liquid<const D: usize>(sim: &Sim<D>, i: usize) -> bool {
-    sim.phases.get(sim.parts.phase[i]).kind == crate::particles::PhaseKind::Liquid
+    sim.phases.get(sim.parts.phase[i]).kind == sph_solver::particles::PhaseKind::Liquid
 }
 
 /// Mass-weighted centre of the liquid.
@@ -292,7 +292,7 @@ fn drop_resolution<const D: usize>(case: &Case, radius: Real, sim: &Sim<D>) -> S
 
 /// The radius of the first circle/sphere fluid region of the case.
 fn drop_radius(case: &Case) -> Real {
-    use crate::case::geometry::Shape;
+    use sph_solver::case::geometry::Shape;
     case.fluids
         .iter()
         .find_map(|f| match &f.shape {
@@ -409,11 +409,11 @@ pub fn square_droplet(case: &Case) -> Result<Measurement, ValidationError> {
 
 /// Side of the first box fluid region of liquid (the square droplet).
 fn square_side(case: &Case) -> Real {
-    use crate::case::geometry::Shape;
+    use sph_solver::case::geometry::Shape;
     let liquid = case
         .phases
         .iter()
-        .find(|p| p.kind == crate::case::FluidKind::Liquid)
+        .find(|p| p.kind == sph_solver::case::FluidKind::Liquid)
         .map(|p| p.name.clone())
         .unwrap_or_default();
     case.fluids
@@ -442,7 +442,7 @@ pub fn channel_inlet_outlet(case: &Case) -> Result<Measurement, ValidationError>
     let profile = inlet.profile.clone();
     let height = profile.last().map_or(1.0, |p| p[0]) - profile[0][0];
     let u_inlet = |y: Real| {
-        crate::boundaries::Profile::PiecewiseLinear {
+        sph_solver::boundaries::Profile::PiecewiseLinear {
             axis: 1,
             points: profile.clone(),
         }

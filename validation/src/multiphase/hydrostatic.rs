@@ -5,7 +5,7 @@ use super::*;
 
 /// The fluid box of the first `[[wall]]` of the case (a box container), as (min, max).
 fn tank_box(case: &Case) -> Option<([Real; 2], [Real; 2])> {
-    use crate::case::geometry::Shape;
+    use sph_solver::case::geometry::Shape;
     case.walls.first().and_then(|w| match &w.shape {
         Shape::Box { min, max } if min.len() == 2 => Some(([min[0], min[1]], [max[0], max[1]])),
         _ => None,
@@ -85,7 +85,7 @@ pub fn two_phase_hydrostatic(case: &Case) -> Result<Measurement, ValidationError
     let rho_l = case
         .phases
         .iter()
-        .find(|p| p.kind == crate::case::FluidKind::Liquid)
+        .find(|p| p.kind == sph_solver::case::FluidKind::Liquid)
         .map_or(Real::NAN, |p| p.rest_density);
     // Least-squares line p = p_i + k (y_i − y) through the liquid below its top two layers:
     // the slope k against ρ_l g and the rms scatter about the line (relative to ρ_l g H).

@@ -1,13 +1,13 @@
-//! The validation cases of issue 3 at CI size (the full-resolution runs are `sph-solve
-//! validate`, which writes docs/validation/README.md). Tolerances are the issue's bars unless a
+//! The validation cases of issue 3 at CI size (the full-resolution runs are
+//! `sph-validate`, which writes docs/validation/README.md). Tolerances are the issue's bars unless a
 //! test's doc comment justifies another at CI size.
 
-use sph_solver::validation::cases::{
+use sph_solver::testing::sample;
+use sph_validation::cases::{
     conservation, dambreak, hydrostatic, poiseuille, switches, taylor_green,
 };
-use sph_solver::validation::sample;
 
-fn assert_passed(m: &sph_solver::validation::Measurement) {
+fn assert_passed(m: &sph_validation::Measurement) {
     assert!(m.passed(), "{}", m.summary());
 }
 
@@ -22,7 +22,7 @@ fn switches_give_the_same_state_after_ten_steps() {
     assert_passed(&switches(10).unwrap());
 }
 
-/// CI size dx = 0.02 m (5 000 water particles; the full size of `sph-solve validate` is
+/// CI size dx = 0.02 m (5 000 water particles; the full size of `sph-validate` is
 /// dx = 0.01 m), the issue's 5 % bar. At dx = 0.04 m the blunt front lags the experiment by
 /// 6.7 %: 25 particles across the column do not resolve the thin surge tip.
 #[test]

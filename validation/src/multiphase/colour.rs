@@ -2,8 +2,8 @@
 //! the interface-tracing measurements (square droplet, contact angle, tank interface height).
 
 use super::{liquid, offset, Sim};
-use crate::kernel::Kernel;
-use crate::math::{norm, Real, Vector};
+use sph_solver::kernel::Kernel;
+use sph_solver::math::{norm, Real, Vector};
 
 /// The owned fluid particles binned in cells of at least the kernel cut-off, so a query visits
 /// the 3^D cells about its point instead of every particle (a contact-angle reading traces

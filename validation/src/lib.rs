@@ -1,9 +1,15 @@
-//! Validation cases against analytic solutions and experiments (issue 3 §6–7).
+//! `sph-validation`: the solver checked against analytic solutions and experiments.
 //!
-//! Each case is a function from a [`Case`] (a sample file, possibly at another dx) to a
-//! [`Measurement`]: the checks with their acceptance bars and the curves to plot. The tests run
-//! them at CI size; `sph-solve validate` runs them at the samples' full resolution and writes
-//! `docs/validation/README.md` with one PNG per case.
+//! Owns the validation cases, their acceptance bars, the report table and its plots
+//! (`plotters`, so the solver library does not link it). It runs the solver through its public
+//! API (`sph_solver::driver::simulation_from_case` and the `testing` fixtures) and does not
+//! own any physics.
+//!
+//! Each case is a function from a [`Case`] (a sample file, possibly at another dx, from
+//! `sph_solver::testing::sample`) to a [`Measurement`]: the checks with their acceptance bars
+//! and the curves to plot. Single-phase cases are in [`cases`], multiphase ones in
+//! [`multiphase`]. The tests run them at CI size; `sph-validate` ([`run_all`]) runs them at the
+//! samples' full resolution and writes `docs/validation/README.md` with one PNG per case.
 
 pub mod cases;
 pub mod multiphase;
@@ -12,9 +18,9 @@ mod report;
 
 pub use report::{case_names, run_all};
 
-use crate::case::{Case, CaseError};
-use crate::math::Real;
-use std::path::PathBuf;
+#[cfg(doc)]
+use sph_solver::case::Case;
+use sph_solver::math::Real;
 
 /// One acceptance check of a case.
 #[derive(Clone, Debug)]
@@ -103,25 +109,11 @@ impl Measurement {
     }
 }
 
-/// The repository's `samples/` directory.
-pub fn samples_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../samples"))
-}
-
-/// A sample case, optionally at another dx.
-pub fn sample(name: &str, dx: Option<Real>) -> Result<Case, CaseError> {
-    let case = Case::load(&samples_dir().join(format!("{name}.toml")))?;
-    match dx {
-        Some(dx) => case.with_dx(dx),
-        None => Ok(case),
-    }
-}
-
-/// The dam-break front reference (time s, front m), from the crate's test data.
+/// The dam-break front reference (time s, front m), from the crate's data.
 pub fn dambreak_reference() -> Result<Vec<(Real, Real)>, std::io::Error> {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/dambreak-2d-front-koshizuka-oka-1996.csv"
+        "/data/dambreak-2d-front-koshizuka-oka-1996.csv"
     );
     let text = std::fs::read_to_string(path)?;
     let mut out = Vec::new();

@@ -57,7 +57,7 @@
 //! **The mode's energy budget.** The check also reports the damping rate each force term
 //! contributes: with q = ½ Σ m (x² − y²) of the liquid about its centre, q̈ = Σ_k Q_k + Σ m
 //! (u² − v²) exactly, Q_k = Σ F_k·(x, −y) the generalized force of term k (pressure, surface
-//! tension, the rest: viscosity; [`crate::sim::Simulation::force_terms`]), and between two passes
+//! tension, the rest: viscosity; [`sph_solver::sim::Simulation::force_terms`]), and between two passes
 //! of the drop through round (q = 0, where the conservative work cancels) a term
 //! Q = −k q − 2β q̇ does the work −2β ∫ q̇² dt, so β_k = −∫ Q_k q̇ dt / (2 ∫ q̇² dt). The liquid's
 //! budget is not the drop's at ratio 1 (the gas carries half the mode's inertia and reaches the
@@ -88,7 +88,7 @@
 //! density-weighted split of the surface force (all of it on the liquid): with the sum-form
 //! pressure the gas band is then unbalanced, a void of 1.7 dx opens between the phases and
 //! the surface force follows its breathing (the figures are in
-//! [`crate::physics::surface_tension`], step 1). With the equal split the surface force's β
+//! [`sph_solver::physics::surface_tension`], step 1). With the equal split the surface force's β
 //! is +0.01, the drop's 0.05–0.09, and the fitted period is 6.48 % short of T_ref at
 //! R/dx = 12.5 and 8.12 % short at R/dx = 25 (T = 8.236, β = 0.078, rms residual 19.8 %):
 //! inside the 10 % bar, and now stiff rather than soft, as the ratio-1 drop's scalar curvature
@@ -113,9 +113,9 @@ use super::{advance, ValidationError};
 use super::{
     drop_radius, drop_resolution, liquid, liquid_centre, offset, start, surface_tension_of,
 };
-use crate::case::{Case, FluidKind};
-use crate::math::{norm, Real};
-use crate::validation::{Check, Measurement, Plot, Series, Unit};
+use crate::{Check, Measurement, Plot, Series, Unit};
+use sph_solver::case::{Case, FluidKind};
+use sph_solver::math::{norm, Real};
 use std::f64::consts::PI;
 use std::time::Instant;
 
@@ -165,7 +165,7 @@ fn median(v: &mut [Real]) -> Real {
 
 /// The drop's mode-2 coordinate q = ½ Σ m (x² − y²) of the liquid about its centre of mass, its
 /// rate q̇ = Σ m (x u − y v), and the generalized forces Q = Σ F·(x, −y) of each force term
-/// ([`crate::sim::ForceTerms`]) with the kinetic part Σ m (u² − v²) (velocities relative to the
+/// ([`sph_solver::sim::ForceTerms`]) with the kinetic part Σ m (u² − v²) (velocities relative to the
 /// liquid's mean), so that q̈ = Q_pressure + Q_surface + Q_other + kinetic (exactly in
 /// continuous time).
 #[derive(Clone, Copy, Debug)]

@@ -2,12 +2,12 @@
 //! measured errors with the acceptance bars.
 
 use super::{dambreak_reference, Check, Measurement, Plot, Series, Unit};
-use crate::case::{Case, CaseError};
-use crate::driver::simulation_from_case;
-use crate::kernel::{Kernel, Wendland};
-use crate::math::{norm, Real, Vector};
-use crate::pairs::PairOrder;
-use crate::sim::{BlowUp, Simulation, Switches};
+use sph_solver::case::{Case, CaseError};
+use sph_solver::driver::simulation_from_case;
+use sph_solver::kernel::{Kernel, Wendland};
+use sph_solver::math::{norm, Real, Vector};
+use sph_solver::pairs::PairOrder;
+use sph_solver::sim::{BlowUp, Simulation, Switches};
 use std::f64::consts::PI;
 use std::path::Path;
 use std::time::Instant;
@@ -116,7 +116,7 @@ pub fn hydrostatic(case: &Case) -> Result<Measurement, ValidationError> {
     let mut drift: Real = 0.0;
     for i in fluid_indices(&sim) {
         let id = sim.parts.particle_id[i] as usize;
-        drift = drift.max(norm(&crate::math::sub(&now[id], &settled[id])) / case.dx);
+        drift = drift.max(norm(&sph_solver::math::sub(&now[id], &settled[id])) / case.dx);
     }
     Ok(Measurement {
         case: case.name.clone(),
@@ -224,7 +224,7 @@ pub fn poiseuille(case: &Case) -> Result<Measurement, ValidationError> {
 
 fn kinetic_energy<const D: usize, K: Kernel<D>>(sim: &Simulation<D, K>) -> Real {
     fluid_indices(sim)
-        .map(|i| 0.5 * sim.parts.mass[i] * crate::math::norm2(&sim.parts.vel[i]))
+        .map(|i| 0.5 * sim.parts.mass[i] * sph_solver::math::norm2(&sim.parts.vel[i]))
         .sum()
 }
 
@@ -390,7 +390,7 @@ pub fn conservation(case: &Case, steps: u64) -> Result<Measurement, ValidationEr
         })?;
     }
     let p1 = momentum(&sim);
-    let dp = norm(&crate::math::sub(&p1, &p0)) / scale;
+    let dp = norm(&sph_solver::math::sub(&p1, &p0)) / scale;
     let mass_change = (sim.parts.fluid_mass(&sim.phases) - m0).abs() / m0
         + (sim.parts.n_real != n0) as u8 as Real;
     Ok(Measurement {
@@ -476,8 +476,8 @@ pub fn switches(steps: u64) -> Result<Measurement, ValidationError> {
                 let (x, v, sw) = run(sorted, pairs, symmetric)?;
                 let mut dev: Real = 0.0;
                 for id in 0..x.len() {
-                    dev = dev.max(norm(&crate::math::sub(&x[id], &x_ref[id])) / 0.6);
-                    dev = dev.max(norm(&crate::math::sub(&v[id], &v_ref[id])) / v_scale);
+                    dev = dev.max(norm(&sph_solver::math::sub(&x[id], &x_ref[id])) / 0.6);
+                    dev = dev.max(norm(&sph_solver::math::sub(&v[id], &v_ref[id])) / v_scale);
                 }
                 let name = format!(
                     "sorted={} pairs={} symmetric={}",

@@ -30,7 +30,7 @@
 //! Left out, and why small here: compressibility (the samples' ωR/c ≤ 0.17, a correction
 //! ~ (ωR/c)²/8 to the inertia) and the finite amplitude (ε/R ≈ 4 % at ratio 1).
 
-use crate::math::Real;
+use sph_solver::math::Real;
 use std::f64::consts::PI;
 use std::ops::{Add, Div, Mul, Sub};
 

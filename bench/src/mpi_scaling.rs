@@ -1,9 +1,9 @@
-//! The MPI benchmark. `sph-solve bench --mpi` times one job on the ranks of the current
-//! `mpirun`: the 2D benchmark box (`bench.rs`, periodic, random velocities, Wendland) or a case
-//! file (`--case`, e.g. the 2D atomizer), with the halo overlapped or (`--blocking`) received
-//! before the interior work. `sph-solve bench --mpi-scaling` spawns those jobs under
-//! `mpirun -n k --oversubscribe`, `--repeat` times, alternating blocking and overlapped jobs so
-//! a noisy machine disturbs both alike, and prints every job and the medians:
+//! The MPI benchmark. `sph-bench solver --mpi` times one job on the ranks of the current
+//! `mpirun`: the 2D benchmark box ([`periodic_box_case`], periodic, random velocities,
+//! Wendland) or a case file (`--case`, e.g. the 2D atomizer), with the halo overlapped or
+//! (`--blocking`) received before the interior work. `sph-bench mpi-scaling` spawns those jobs
+//! under `mpirun -n k --oversubscribe`, `--repeat` times, alternating blocking and overlapped
+//! jobs so a noisy machine disturbs both alike, and prints every job and the medians:
 //! - strong scaling: the box (or `--case`) on 1 and 2 ranks, efficiency t₁ / (n·tₙ) with the
 //!   t₁ of the same repetition;
 //! - weak scaling: `--weak-side`² particles per rank on 1, 2, 4 and 8 ranks (above 2
@@ -14,15 +14,16 @@
 //! (including the waiting for slower ranks, not the overlapped interior work) over the wall
 //! time of the timed steps, averaged over ranks and at the worst rank.
 
-use super::run::distributed_simulation;
-use crate::bench::{periodic_box_case, CONFIGS};
-use crate::case::Case;
-use crate::case::KernelChoice;
-use crate::kernel::{Kernel, Quintic, Wendland};
-use crate::sim::Simulation;
+use crate::solver::{periodic_box_case, CONFIGS};
 use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
+use sph_solver::case::{Case, KernelChoice};
+use sph_solver::driver::simulation_from_case;
+use sph_solver::kernel::{Kernel, Quintic, Wendland};
+use sph_solver::parallel::run::distributed_simulation;
+use sph_solver::parallel::Decomposition;
+use sph_solver::sim::{BlowUp, Simulation};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
@@ -113,10 +114,10 @@ fn timed<const D: usize, K: Kernel<D>>(
     case: &Case,
     steps: u64,
 ) -> Result<JobFigures, Box<dyn std::error::Error>> {
-    let blow = |e: crate::sim::BlowUp| case.invalid("bench", e.to_string());
+    let blow = |e: BlowUp| case.invalid("bench", e.to_string());
     let size = world.size() as usize;
     let mut sim: Simulation<D, K> = if size == 1 {
-        crate::driver::simulation_from_case(case, None)?
+        simulation_from_case(case, None)?
     } else {
         distributed_simulation(world, case, None).map_err(|e| e.to_string())?
     };
@@ -155,7 +156,7 @@ fn timed<const D: usize, K: Kernel<D>>(
         seconds_per_step: wall_max / steps as f64,
         comm_share_mean: sum / size as f64,
         comm_share_max: max,
-        imbalance: super::Decomposition::<D>::imbalance(&counts),
+        imbalance: Decomposition::<D>::imbalance(&counts),
     })
 }
 
@@ -183,7 +184,7 @@ fn parse(line: &str) -> Option<JobFigures> {
     })
 }
 
-/// Run `exe bench --mpi` under `mpirun -n ranks --oversubscribe`.
+/// Run `exe solver --mpi` under `mpirun -n ranks --oversubscribe`.
 pub fn spawn_job(
     exe: &Path,
     ranks: usize,
@@ -192,7 +193,7 @@ pub fn spawn_job(
     overlap: bool,
 ) -> Result<JobFigures, Box<dyn std::error::Error>> {
     let mut cmd = Command::new("mpirun");
-    // This process is an MPI singleton: its OpenMPI/PMIx variables must not leak into the job.
+    // Variables of an MPI job this process may run in must not leak into the spawned job.
     for (key, _) in std::env::vars() {
         if ["OMPI_", "PMIX_", "OPAL_", "ORTE_"]
             .iter()
@@ -203,7 +204,7 @@ pub fn spawn_job(
     }
     cmd.args(["-n", &ranks.to_string(), "--oversubscribe"])
         .arg(exe)
-        .args(["bench", "--mpi", "--steps", &steps.to_string()])
+        .args(["solver", "--mpi", "--steps", &steps.to_string()])
         .args(what.args());
     if !overlap {
         cmd.arg("--blocking");

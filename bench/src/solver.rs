@@ -1,4 +1,4 @@
-//! `sph-solve bench`: microseconds per particle-step on periodic boxes with small random
+//! `sph-bench solver`: microseconds per particle-step on periodic boxes with small random
 //! velocities (Wendland, h = 1.3 dx unless the configuration says quintic), for the default
 //! configuration and with each of the paper's optimizations switched off.
 //!
@@ -6,22 +6,22 @@
 //! memory order of a long run; the sorted configurations restore cell order at the first
 //! compaction, the unsorted one keeps the scattered order, which is the ablation.
 //!
-//! The `two-phase` line (issue 4 item 8) times the default configuration on the same box holding
-//! a liquid slab (the middle third along the last axis) in gas, with the seed paper's Table I
-//! fluids (air 1 kg/m³ and 1.8e-5 Pa s, liquid 770 kg/m³ and 1.56e-3 Pa s, σ = 0.0275 N/m), so
-//! it adds the multiphase density and pressure, the colour gradients, curvature and CSF passes of
-//! [`crate::physics::surface_tension`]. Two flat interfaces in an n-particle-wide box put about
-//! 4 × 2.6 / n of the particles in the resolved interface band (16 % at n = 64), many more than
-//! an atomizer run has, so the figure is an upper bound of the surface-tension cost. The
-//! `two-phase/default` ratio is printed from the same run.
+//! The `two-phase` line times the default configuration on the same box holding a liquid slab
+//! (the middle third along the last axis) in gas ([`two_phase_box_case`], the seed paper's
+//! Table I fluids), so it adds the multiphase density and pressure, the colour gradients,
+//! curvature and CSF passes of `sph_solver::physics::surface_tension`. Two flat interfaces in an
+//! n-particle-wide box put about 4 × 2.6 / n of the particles in the resolved interface band
+//! (16 % at n = 64), many more than an atomizer run has, so the figure is an upper bound of the
+//! surface-tension cost. The `two-phase/default` ratio is printed from the same run.
 
-use crate::case::{Case, CaseError};
-use crate::driver::simulation_from_case;
-use crate::kernel::{Kernel, Quintic, Wendland};
-use crate::sim::{Simulation, TimerPhase};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use sph_solver::case::{Case, CaseError};
+use sph_solver::driver::simulation_from_case;
+use sph_solver::kernel::{Kernel, Quintic, Wendland};
+use sph_solver::sim::{BlowUp, Simulation, TimerPhase};
+use sph_solver::testing::two_phase_box_case;
 use std::path::Path;
 use std::time::Instant;
 
@@ -110,62 +110,6 @@ velocity = {{ type = "random", amplitude = 0.1, seed = 42 }}
     )
 }
 
-/// The case text of the two-phase box: the periodic box of [`periodic_box_case`] (default
-/// configuration) with a liquid slab over the middle third of the last axis, gas elsewhere, and
-/// surface tension between them (see the module doc).
-pub fn two_phase_box_case(dimension: usize, n: usize) -> String {
-    let dx = 1.0 / n as f64;
-    let v = |x: f64| vec![format!("{x:?}"); dimension].join(", ");
-    let slab = |x: f64| {
-        let mut c = vec!["-1.0".to_string(); dimension];
-        c[dimension - 1] = format!("{x:?}");
-        c.join(", ")
-    };
-    let slab_max = |x: f64| {
-        let mut c = vec!["2.0".to_string(); dimension];
-        c[dimension - 1] = format!("{x:?}");
-        c.join(", ")
-    };
-    format!(
-        r#"name = "bench-two-phase-{dimension}d"
-dimension = {dimension}
-dx = {dx:?}
-kernel = "wendland"
-domain = {{ min = [{zero}], max = [{one}], periodic = [{periodic}] }}
-physics = {{ background_pressure = 1000.0 }}
-time = {{ end_time = 1.0, output_interval = 1.0 }}
-[[phase]]
-name = "air"
-kind = "gas"
-rest_density = 1.0
-viscosity = 1.8e-5
-gamma = 1.4
-[[phase]]
-name = "liquid"
-kind = "liquid"
-rest_density = 770.0
-viscosity = 1.56e-3
-gamma = 7.0
-[[surface_tension]]
-phases = ["liquid", "air"]
-coefficient = 0.0275
-[[fluid]]
-phase = "liquid"
-shape = {{ type = "box", min = [{lo}], max = [{hi}] }}
-velocity = {{ type = "random", amplitude = 0.1, seed = 42 }}
-[[fluid]]
-phase = "air"
-shape = {{ type = "box", min = [{zero}], max = [{one}] }}
-velocity = {{ type = "random", amplitude = 0.1, seed = 43 }}
-"#,
-        zero = v(0.0),
-        one = v(1.0),
-        periodic = vec!["true"; dimension].join(", "),
-        lo = slab(1.0 / 3.0),
-        hi = slab_max(2.0 / 3.0),
-    )
-}
-
 fn shuffle<const D: usize, K: Kernel<D>>(sim: &mut Simulation<D, K>) {
     let p = &mut sim.parts;
     let mut perm: Vec<usize> = (0..p.n_real).collect();
@@ -193,7 +137,7 @@ fn time_sim<const D: usize, K: Kernel<D>>(
 ) -> Result<BenchResult, CaseError> {
     let mut sim = simulation_from_case::<D, K>(case, None)?;
     shuffle(&mut sim);
-    let blow = |e: crate::sim::BlowUp| case.invalid("bench", e.to_string());
+    let blow = |e: BlowUp| case.invalid("bench", e.to_string());
     sim.initialize().map_err(blow)?;
     sim.step().map_err(blow)?;
     sim.timers.reset();

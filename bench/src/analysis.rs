@@ -1,6 +1,6 @@
-//! `sph-analysis bench`: CCL and records on jittered-lattice droplets, against SciPy.
+//! `sph-bench analysis`: CCL and records on jittered-lattice droplets, against SciPy.
 //!
-//! Each measurement runs in a fresh process (`bench-case`, or the SciPy script) so its peak
+//! Each measurement runs in a fresh process (`sph-bench analysis-case`, or the SciPy script) so its peak
 //! resident memory (VmHWM) is its own. Inputs are written once per size: a raw float64 file
 //! (read by both the Rust in-memory case and SciPy) and an H5Part file (read by the file and
 //! out-of-core cases).
@@ -238,7 +238,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         }
     };
     let exe = std::env::current_exe()?;
-    let script = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/bench/scipy_ccl.py"));
+    let script = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/scipy_ccl.py"));
     println!(
         "| particles | case | time [s] | peak memory [MiB] | droplets | vs SciPy time | vs SciPy memory |"
     );
@@ -307,7 +307,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 cmd.env("RAYON_NUM_THREADS", t);
             }
             let out = cmd
-                .args(["bench-case", mode])
+                .args(["analysis-case", mode])
                 .arg(input)
                 .args(["--slabs", &args.slabs.to_string()])
                 .output()?;

@@ -1,4 +1,4 @@
-//! `sph-surface bench`: α-shape (single block and block-parallel), iso-surface and smoothing of
+//! `sph-bench surface`: α-shape (single block and block-parallel), iso-surface and smoothing of
 //! jittered lattice clouds (a ligament with droplets), with wall time and peak memory per phase,
 //! and the peers measured in the same run on the same cloud: pysplashsurf's iso-surface at the
 //! same grid spacing and, for small clouds, GUDHI's (CGAL) α-complex.

@@ -1,0 +1,154 @@
+//! What the `sph-analysis` commands do, over the library's entry points: open a series and
+//! select its steps, then label every selected step into a droplet table, compute the size
+//! statistics of droplet tables, or track droplets through the steps. The binary parses the
+//! arguments into these calls and prints their results.
+
+use std::path::{Path, PathBuf};
+
+use sph_h5part::Reader;
+
+use crate::cli::StepRange;
+use crate::{
+    analyze_step_resolved, read_csv, resolve, statistics, Bins, CsvWriter, DropletFileWriter,
+    Params, Real, Statistics, StatsFilter, TrackParams, Tracker, Tracking,
+};
+
+/// A command that could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum CommandError {
+    #[error(transparent)]
+    Analysis(#[from] crate::Error),
+    #[error("no step of {inputs:?} is in the selected range")]
+    NoStepSelected { inputs: Vec<PathBuf> },
+}
+
+impl From<crate::CsvError> for CommandError {
+    fn from(e: crate::CsvError) -> CommandError {
+        CommandError::Analysis(e.into())
+    }
+}
+
+impl From<crate::StatsError> for CommandError {
+    fn from(e: crate::StatsError) -> CommandError {
+        CommandError::Analysis(e.into())
+    }
+}
+
+impl From<sph_h5part::Error> for CommandError {
+    fn from(e: sph_h5part::Error) -> CommandError {
+        CommandError::Analysis(e.into())
+    }
+}
+
+/// The files of one series, in time order, each with its steps in the range.
+pub struct Plan {
+    pub files: Vec<(Reader, Vec<u64>)>,
+}
+
+impl Plan {
+    /// Opens every input and lists its selected steps; at least one step must be selected.
+    pub fn open(inputs: &[PathBuf], range: &StepRange) -> Result<Plan, CommandError> {
+        let mut files = Vec::new();
+        for path in inputs {
+            let reader = Reader::open(path)?;
+            let steps = range.select(&reader.steps()?);
+            files.push((reader, steps));
+        }
+        if files.iter().all(|(_, s)| s.is_empty()) {
+            return Err(CommandError::NoStepSelected {
+                inputs: inputs.to_vec(),
+            });
+        }
+        Ok(Plan { files })
+    }
+
+    /// Selected steps over all files.
+    pub fn steps(&self) -> usize {
+        self.files.iter().map(|(_, s)| s.len()).sum()
+    }
+}
+
+/// Label the liquid of every planned step into droplets and write one row per droplet per
+/// step to `output` (CSV) and, when given, `hdf5`. `progress(step, droplets)` follows each step.
+/// Returns the number of records written.
+pub fn droplets(
+    plan: &Plan,
+    params: &Params,
+    output: &Path,
+    hdf5: Option<&Path>,
+    mut progress: impl FnMut(u64, usize),
+) -> Result<usize, CommandError> {
+    let mut csv = CsvWriter::create(output)?;
+    let mut h5 = hdf5.map(DropletFileWriter::create).transpose()?;
+    let mut droplets = 0;
+    for (reader, steps) in &plan.files {
+        let resolved = resolve(reader, params)?;
+        for &step in steps {
+            let a = analyze_step_resolved(reader, step, params, &resolved)?;
+            csv.write(&a.records)?;
+            if let Some(h5) = h5.as_mut() {
+                h5.write_step(step, a.time, &a.records)?;
+            }
+            droplets += a.records.len();
+            progress(step, a.records.len());
+        }
+    }
+    csv.finish()?;
+    if let Some(h5) = h5 {
+        h5.finish()?;
+    }
+    Ok(droplets)
+}
+
+/// Size statistics of the droplet tables `inputs` under `filter`, in the bins `(lo, hi, n)`
+/// or, without them, 20 bins from 0 (logarithmic: from 1 % of the largest diameter) to the
+/// largest accepted diameter.
+pub fn stats(
+    inputs: &[PathBuf],
+    filter: &StatsFilter,
+    bins: Option<(Real, Real, usize)>,
+    log_bins: bool,
+) -> Result<Statistics, CommandError> {
+    let mut records = Vec::new();
+    for p in inputs {
+        records.extend(read_csv(p)?);
+    }
+    let (lo, hi, n) = match bins {
+        Some(b) => b,
+        None => {
+            let dmax = records
+                .iter()
+                .filter(|r| filter.accepts(r))
+                .map(|r| r.diameter)
+                .fold(0.0f64, f64::max);
+            let lo = if log_bins { dmax * 1e-2 } else { 0.0 };
+            (lo, if dmax > 0.0 { dmax * 1.0001 } else { 1.0 }, 20)
+        }
+    };
+    let bins = if log_bins {
+        Bins::logarithmic(lo, hi, n)?
+    } else {
+        Bins::linear(lo, hi, n)?
+    };
+    Ok(statistics(&records, filter, &bins))
+}
+
+/// Link the droplets of consecutive planned steps sharing at least `min_shared` particles.
+/// `progress(step, events)` follows each step.
+pub fn track(
+    plan: &Plan,
+    params: &Params,
+    min_shared: u64,
+    mut progress: impl FnMut(u64, usize),
+) -> Result<Tracking, CommandError> {
+    let mut tracker = Tracker::new(TrackParams { min_shared });
+    for (reader, steps) in &plan.files {
+        let resolved = resolve(reader, params)?;
+        for &step in steps {
+            let a = analyze_step_resolved(reader, step, params, &resolved)?;
+            let events = tracker.push(reader.path(), &a)?.len();
+            progress(step, events);
+        }
+    }
+    Ok(tracker.finish())
+}

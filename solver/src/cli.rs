@@ -1,0 +1,187 @@
+//! The `sph-solve` command line: its arguments and what each command does with the library's
+//! entry points (progress bar, printed reports). The binary parses, initializes MPI and calls
+//! [`run`]; an error goes back to it, which prints it once and ends the job.
+
+use crate::case::Case;
+use crate::driver::{init, OutputReport, RunLimits};
+use crate::parallel::run::{Callbacks, Start};
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use mpi::traits::*;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(
+    name = "sph-solve",
+    version,
+    about = "Weakly compressible multiphase SPH solver"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Fill the case's regions with particles and write the initial state as Step#0.
+    Init {
+        case: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Run a case (or continue a run with --restart DIR --from-step N).
+    Run {
+        /// The case file (optional with --restart: the series stores its case).
+        case: Option<PathBuf>,
+        /// Output directory (with --restart: continue into this new directory, e.g. on another
+        /// rank count; its series is numbered from Step#0, the state it starts from).
+        #[arg(long, required_unless_present = "restart")]
+        out: Option<PathBuf>,
+        /// Number of steps to take (default: up to the end time).
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Simulated time to stop at (default: the case's end_time).
+        #[arg(long)]
+        end_time: Option<f64>,
+        /// Output directory of the run to continue.
+        #[arg(long, requires = "from_step")]
+        restart: Option<PathBuf>,
+        /// Output step index to continue from.
+        #[arg(long, requires = "restart")]
+        from_step: Option<u64>,
+    },
+    /// Extrude a 2D output step into a 3D slab periodic in z (layers dx apart, fresh ids).
+    Extrude {
+        /// The 2D series.
+        input: PathBuf,
+        /// Output step index to extrude.
+        #[arg(long)]
+        step: u64,
+        /// Slab depth (a multiple of the case's dx).
+        #[arg(long)]
+        depth: f64,
+        /// The 3D file to write (one step, index 0).
+        #[arg(long)]
+        out: PathBuf,
+        /// Particles per streamed chunk.
+        #[arg(long, default_value_t = 65536)]
+        chunk: usize,
+    },
+}
+
+fn load(path: impl AsRef<std::path::Path>) -> Result<Case> {
+    Ok(Case::load(path.as_ref())?)
+}
+
+/// Run one command on the ranks of `world` (a singleton without mpirun).
+pub fn run(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<()> {
+    let root = world.rank() == 0;
+    // Commands other than `run` are serial: under mpirun, rank 0 does them.
+    if !matches!(cli.command, Command::Run { .. }) && !root {
+        return Ok(());
+    }
+    match cli.command {
+        Command::Init { case, out } => {
+            let case = load(&case)?;
+            let series = init(&case, &out).context("initialization failed")?;
+            println!("wrote {}", series.display());
+        }
+        Command::Run {
+            case,
+            out,
+            steps,
+            end_time,
+            restart,
+            from_step,
+        } => {
+            let case = case.as_ref().map(load).transpose()?;
+            let start = match (&restart, from_step) {
+                (Some(dir), Some(n)) => Start::Restart {
+                    dir,
+                    from_step: n,
+                    case: case.as_ref(),
+                    out_dir: out.as_deref(),
+                },
+                _ => Start::Fresh {
+                    case: case
+                        .as_ref()
+                        .context("a case file is needed without --restart")?,
+                    out_dir: out.as_ref().context("--out is needed without --restart")?,
+                },
+            };
+            let limits = RunLimits { steps, end_time };
+            let bar = if root && std::io::stderr().is_terminal() {
+                let b = ProgressBar::new(steps.unwrap_or(1000));
+                b.set_style(
+                    ProgressStyle::with_template(
+                        "{bar:40} {percent:>3}% {msg} [{elapsed_precise} < {eta_precise}]",
+                    )
+                    .context("progress bar template")?,
+                );
+                Some(b)
+            } else {
+                None
+            };
+            let end = end_time.or(case.as_ref().map(|c| c.time.end_time));
+            let mut on_output = |r: &OutputReport| match &bar {
+                Some(b) => b.println(r.to_string()),
+                None => println!("{r}"),
+            };
+            let mut first_step = None;
+            let mut on_step = |t: f64, step: u64| {
+                if let Some(b) = &bar {
+                    let s0 = *first_step.get_or_insert(step.saturating_sub(1));
+                    match (steps, end) {
+                        (Some(_), _) => b.set_position(step - s0),
+                        (None, Some(e)) => b.set_position((1000.0 * t / e).min(1000.0) as u64),
+                        _ => {}
+                    }
+                    b.set_message(format!("t {t:.4e} step {step}"));
+                }
+            };
+            let mut on_log = |line: &str| match &bar {
+                Some(b) => b.println(line),
+                None => println!("{line}"),
+            };
+            let callbacks = Callbacks {
+                on_output: &mut on_output,
+                on_step: &mut on_step,
+                on_log: &mut on_log,
+            };
+            let summary =
+                crate::parallel::run::run(world, start, limits, callbacks).context("run failed")?;
+            if let Some(b) = &bar {
+                b.finish_and_clear();
+            }
+            if root {
+                println!(
+                    "done: {} steps in {:.1} s, output {}",
+                    summary.steps,
+                    summary.wall_seconds,
+                    summary.series.display()
+                );
+            }
+        }
+        Command::Extrude {
+            input,
+            step,
+            depth,
+            out,
+            chunk,
+        } => {
+            let e = crate::io::extrude::extrude(&input, step, depth, &out, chunk)
+                .with_context(|| format!("extrusion of {} failed", input.display()))?;
+            println!(
+                "wrote {}: {} particles × {} layers, mass {:.12e} (2D {:.12e} per unit depth)",
+                out.display(),
+                e.particles_2d,
+                e.layers,
+                e.mass_3d,
+                e.mass_2d
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,398 @@
+//! The `sph-surface` command line: α-shape and iso-surface meshes of H5Part particle steps,
+//! mesh checks and the side-by-side comparison, over the library's entry points (one step or
+//! every step of a file, progress bar, printed summaries). The binary parses and calls [`run`].
+
+use crate::alpha3::{alpha_shape_3d_regularized, alpha_shape_3d_with_repair};
+use crate::check::{check_mesh, distance_stats, Analytic, MeshReport};
+use crate::iso::{iso_surface, IsoParams};
+use crate::load::{load_liquid, steps, Liquid, Phase};
+use crate::ply::{write_ply, write_polylines_ply, PlyOptions};
+use crate::smooth::{taubin, SmoothParams};
+use crate::{alpha2, alpha_shape_3d, AlphaParams, Mesh};
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+
+#[derive(Parser)]
+#[command(
+    name = "sph-surface",
+    version,
+    about = "Liquid surfaces of SPH particle clouds"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Args, Clone)]
+struct Input {
+    /// H5Part file (needs x, y, z, phase and the `dx` attribute or --dx).
+    input: PathBuf,
+    /// Step index (default: every step of the file; then --output must contain `{step}`).
+    #[arg(long)]
+    step: Option<u64>,
+    /// Phase to mesh: a name from the file's `phase_names` or a numeric id.
+    #[arg(long, default_value = "liquid")]
+    phase: Phase,
+    /// Particle spacing, overriding the file's `dx` attribute.
+    #[arg(long)]
+    dx: Option<f64>,
+    /// Taubin smoothing iterations (λ|μ pairs; 0 = none).
+    #[arg(long, default_value_t = 0)]
+    smooth: usize,
+    /// Taubin λ.
+    #[arg(long, default_value_t = 0.5)]
+    lambda: f64,
+    /// Taubin μ.
+    #[arg(long, default_value_t = -0.53, allow_hyphen_values = true)]
+    mu: f64,
+    /// Write ASCII PLY instead of binary little-endian.
+    #[arg(long)]
+    ascii: bool,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Regularized α-shape of one phase (3D triangles; 2D files give boundary polylines).
+    Alpha {
+        #[command(flatten)]
+        input: Input,
+        /// α in units of dx.
+        #[arg(long)]
+        alpha: f64,
+        /// Blocks of the block-parallel construction (0 = automatic, 1 = single).
+        #[arg(long, default_value_t = 0)]
+        blocks: usize,
+        /// The exact regularized α-shape (CGAL's), without the repair of degenerate lattice
+        /// pieces (cut pinched edges or vertices, dropped zero-volume shells).
+        #[arg(long)]
+        exact: bool,
+        /// Output PLY (`{step}` is replaced by the step index).
+        #[arg(long, short)]
+        output: String,
+    },
+    /// Marching-cubes iso-surface of the colour field.
+    Iso {
+        #[command(flatten)]
+        input: Input,
+        /// Grid cell size in units of dx.
+        #[arg(long, default_value_t = 0.5)]
+        cell: f64,
+        /// Kernel smoothing length in units of dx.
+        #[arg(long, default_value_t = 1.2)]
+        h: f64,
+        /// Output PLY (`{step}` is replaced by the step index).
+        #[arg(long, short)]
+        output: String,
+    },
+    /// Check a PLY mesh: closed, manifold, oriented, area, volume, components.
+    Check {
+        mesh: PathBuf,
+        /// Distance statistics to sphere:cx,cy,cz,r | cylinder:px,py,pz,ax,ay,az,r | plane:px,py,pz,nx,ny,nz.
+        #[arg(long)]
+        against: Option<Analytic>,
+    },
+    /// Both meshes of a step and their metrics side by side (the paper's Fig. 6).
+    Compare {
+        #[command(flatten)]
+        input: Input,
+        #[arg(long, default_value_t = 1.5)]
+        alpha: f64,
+        #[arg(long, default_value_t = 0.5)]
+        cell: f64,
+        #[arg(long)]
+        against: Option<Analytic>,
+        /// Output prefix: writes PREFIX-alpha.ply, PREFIX-iso.ply and PREFIX-metrics.csv
+        /// (`{step}` is replaced by the step index).
+        #[arg(long, short)]
+        output: String,
+    },
+}
+
+/// Run one command.
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Alpha {
+            input,
+            alpha,
+            blocks,
+            exact,
+            output,
+        } => for_steps(&input, &output, |liq, dx, out| {
+            let params = AlphaParams { alpha, dx, blocks };
+            if liq.dimension == 2 {
+                let pts: Vec<[f64; 2]> = liq.points.iter().map(|p| [p[0], p[1]]).collect();
+                let lines = if exact {
+                    alpha2::alpha_shape_2d_exact(&pts, &params)?
+                } else {
+                    alpha2::alpha_shape_2d(&pts, &params)?
+                };
+                write_polylines_ply(out, &lines.points, &lines.loops, &ply_options(&input))?;
+                return Ok(format!(
+                    "{} loops, area {:.6e}",
+                    lines.loops.len(),
+                    lines.area()
+                ));
+            }
+            let (mut mesh, note) = if exact {
+                (
+                    alpha_shape_3d_regularized(&liq.points, &params)?,
+                    String::new(),
+                )
+            } else {
+                let (m, r) = alpha_shape_3d_with_repair(&liq.points, &params)?;
+                let note = format!(
+                    "; repair: {} pinched edges and {} pinched vertices cut, {} zero-volume shells dropped",
+                    r.pinched_edges, r.pinched_vertices, r.dropped_shells
+                );
+                (m, note)
+            };
+            liq.attach_attributes(&mut mesh);
+            smooth(&mut mesh, &input, dx)?;
+            write_ply(out, &mesh, &ply_options(&input))?;
+            Ok(summary(&check_mesh(&mesh)) + &note)
+        }),
+        Command::Iso {
+            input,
+            cell,
+            h,
+            output,
+        } => for_steps(&input, &output, |liq, dx, out| {
+            let mut mesh = iso(liq, dx, cell, h)?;
+            smooth(&mut mesh, &input, dx)?;
+            write_ply(out, &mesh, &ply_options(&input))?;
+            Ok(summary(&check_mesh(&mesh)))
+        }),
+        Command::Check { mesh, against } => {
+            let m = crate::ply::read_ply(&mesh)?;
+            let r = check_mesh(&m);
+            print!("{}", report_text(&r));
+            if let Some(a) = against {
+                let d = distance_stats(&m, &a);
+                println!(
+                    "distance  mean {:.6e}  rms {:.6e}  max {:.6e}  mean signed {:.6e}",
+                    d.mean, d.rms, d.max, d.mean_signed
+                );
+            }
+            Ok(())
+        }
+        Command::Compare {
+            input,
+            alpha,
+            cell,
+            against,
+            output,
+        } => for_steps(&input, &output, |liq, dx, prefix| {
+            if liq.dimension == 2 {
+                bail!("compare needs a 3D file");
+            }
+            let mut a = alpha_shape_3d(
+                &liq.points,
+                &AlphaParams {
+                    alpha,
+                    dx,
+                    blocks: 0,
+                },
+            )?;
+            liq.attach_attributes(&mut a);
+            let mut i = iso(liq, dx, cell, 1.2)?;
+            smooth(&mut a, &input, dx)?;
+            smooth(&mut i, &input, dx)?;
+            let p = prefix.to_string_lossy();
+            write_ply(format!("{p}-alpha.ply"), &a, &ply_options(&input))?;
+            write_ply(format!("{p}-iso.ply"), &i, &ply_options(&input))?;
+            let (ra, ri) = (check_mesh(&a), check_mesh(&i));
+            let (da, di) = (
+                against.map(|s| distance_stats(&a, &s)),
+                against.map(|s| distance_stats(&i, &s)),
+            );
+            let mut csv = String::from("metric,alpha_shape,iso_surface\n");
+            let mut rows: Vec<(&str, String, String)> = vec![
+                ("vertices", ra.vertices.to_string(), ri.vertices.to_string()),
+                (
+                    "triangles",
+                    ra.triangles.to_string(),
+                    ri.triangles.to_string(),
+                ),
+                ("closed", ra.closed().to_string(), ri.closed().to_string()),
+                (
+                    "edge_manifold",
+                    ra.edge_manifold().to_string(),
+                    ri.edge_manifold().to_string(),
+                ),
+                (
+                    "oriented",
+                    ra.oriented().to_string(),
+                    ri.oriented().to_string(),
+                ),
+                (
+                    "components",
+                    ra.components.to_string(),
+                    ri.components.to_string(),
+                ),
+                (
+                    "area",
+                    format!("{:.6e}", ra.area),
+                    format!("{:.6e}", ri.area),
+                ),
+                (
+                    "volume",
+                    format!("{:.6e}", ra.volume),
+                    format!("{:.6e}", ri.volume),
+                ),
+                (
+                    "particles_times_dx3",
+                    format!("{:.6e}", liq.points.len() as f64 * dx.powi(3)),
+                    String::new(),
+                ),
+            ];
+            if let (Some(da), Some(di)) = (da, di) {
+                rows.push((
+                    "distance_mean",
+                    format!("{:.6e}", da.mean),
+                    format!("{:.6e}", di.mean),
+                ));
+                rows.push((
+                    "distance_rms",
+                    format!("{:.6e}", da.rms),
+                    format!("{:.6e}", di.rms),
+                ));
+                rows.push((
+                    "distance_max",
+                    format!("{:.6e}", da.max),
+                    format!("{:.6e}", di.max),
+                ));
+            }
+            println!("{:<22}{:>16}{:>16}", "metric", "alpha-shape", "iso-surface");
+            for (k, a, b) in &rows {
+                println!("{k:<22}{a:>16}{b:>16}");
+                csv.push_str(&format!("{k},{a},{b}\n"));
+            }
+            let path = format!("{p}-metrics.csv");
+            let tmp = format!("{path}.part");
+            std::fs::write(&tmp, csv).with_context(|| format!("writing {tmp}"))?;
+            std::fs::rename(&tmp, &path).with_context(|| format!("renaming to {path}"))?;
+            Ok(format!("wrote {p}-alpha.ply, {p}-iso.ply, {path}"))
+        }),
+    }
+}
+
+fn ply_options(input: &Input) -> PlyOptions {
+    PlyOptions {
+        ascii: input.ascii,
+        normals: true,
+    }
+}
+
+fn iso(liq: &Liquid, dx: f64, cell: f64, h: f64) -> Result<Mesh> {
+    if liq.dimension == 2 {
+        bail!("the iso-surface is 3D only (this file has dimension 2)");
+    }
+    Ok(iso_surface(
+        &liq.points,
+        None,
+        &IsoParams {
+            dx,
+            cell,
+            h,
+            level: 0.5,
+        },
+    )?)
+}
+
+fn smooth(mesh: &mut Mesh, input: &Input, dx: f64) -> Result<()> {
+    if input.smooth > 0 {
+        let p = SmoothParams {
+            iterations: input.smooth,
+            lambda: input.lambda,
+            mu: input.mu,
+            max_shift: 0.5 * dx,
+        };
+        taubin(mesh, &p)?;
+    }
+    Ok(())
+}
+
+fn summary(r: &MeshReport) -> String {
+    format!(
+        "{} triangles, {} components, closed {}, volume {:.6e}",
+        r.triangles,
+        r.components,
+        r.closed(),
+        r.volume
+    )
+}
+
+fn report_text(r: &MeshReport) -> String {
+    format!(
+        "vertices {}\ntriangles {}\nclosed {}\nedge-manifold {}\nvertex-manifold {}\noriented {}\ndegenerate triangles {}\nduplicate triangles {}\ncomponents {}\ngenus {}\narea {:.6e}\nvolume {:.6e}\n",
+        r.vertices,
+        r.triangles,
+        r.closed(),
+        r.edge_manifold(),
+        r.vertex_manifold(),
+        r.oriented(),
+        r.degenerate_triangles,
+        r.duplicate_triangles,
+        r.components,
+        r.genus(),
+        r.area,
+        r.volume
+    )
+}
+
+/// Run `job(liquid, dx, output path)` for the selected step or every step, with a progress
+/// bar when there are several.
+fn for_steps(
+    input: &Input,
+    pattern: &str,
+    mut job: impl FnMut(&Liquid, f64, &Path) -> Result<String>,
+) -> Result<()> {
+    let list = match input.step {
+        Some(s) => vec![s],
+        None => steps(&input.input)?,
+    };
+    if list.is_empty() {
+        bail!("{}: the file has no steps", input.input.display());
+    }
+    if list.len() > 1 && !pattern.contains("{step}") {
+        bail!(
+            "{} steps selected: the output pattern '{pattern}' must contain {{step}}",
+            list.len()
+        );
+    }
+    let bar = (list.len() > 1).then(|| {
+        let b = ProgressBar::new(list.len() as u64);
+        b.set_style(
+            ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} steps {elapsed_precise} eta {eta} {msg}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        b
+    });
+    for &s in &list {
+        let liq = load_liquid(&input.input, s, &input.phase)?;
+        let dx = liq.spacing(input.dx, &input.input)?;
+        let out = PathBuf::from(pattern.replace("{step}", &s.to_string()));
+        let msg =
+            job(&liq, dx, &out).with_context(|| format!("{} step {s}", input.input.display()))?;
+        let line = format!(
+            "step {s}: {} particles -> {}: {msg}",
+            liq.points.len(),
+            out.display()
+        );
+        match &bar {
+            Some(b) => {
+                b.suspend(|| println!("{line}"));
+                b.inc(1);
+            }
+            None => println!("{line}"),
+        }
+    }
+    if let Some(b) = bar {
+        b.finish_with_message("done");
+    }
+    Ok(())
+}

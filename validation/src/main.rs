@@ -1,0 +1,32 @@
+//! `sph-validate`: the command-line shell over [`sph_validation::run_all`].
+
+use clap::Parser;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Run every validation case at full resolution and write the report and plots.
+#[derive(Parser)]
+#[command(name = "sph-validate", version)]
+struct Cli {
+    /// Where README.md and the plots go.
+    #[arg(long, default_value = "docs/validation")]
+    out: PathBuf,
+    /// CI-size cases instead of full resolution (a smoke run of the report).
+    #[arg(long)]
+    quick: bool,
+    /// Run only these cases (comma-separated report names, e.g.
+    /// static-droplet-2d,contact-angle-2d); prints their rows and writes no report.
+    #[arg(long, value_delimiter = ',')]
+    only: Vec<String>,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match sph_validation::run_all(&cli.out, cli.quick, &cli.only) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("sph-validate: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
