@@ -1,9 +1,9 @@
 //! `sph-bench analysis`: CCL and records on jittered-lattice droplets, against SciPy.
 //!
-//! Each measurement runs in a fresh process (`sph-bench analysis-case`, or the SciPy script) so its peak
-//! resident memory (VmHWM) is its own. Inputs are written once per size: a raw float64 file
-//! (read by both the Rust in-memory case and SciPy) and an H5Part file (read by the file and
-//! out-of-core cases).
+//! Each measurement runs in a fresh process (`sph-bench analysis-case`, or the SciPy script) so
+//! its peak resident memory (VmHWM) is its own. Inputs are written once per size: a raw float64
+//! file (read by both the Rust in-memory case and SciPy) and an H5Part file (read by the file
+//! and out-of-core cases).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

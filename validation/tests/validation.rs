@@ -1,6 +1,6 @@
-//! The validation cases of issue 3 at CI size (the full-resolution runs are
-//! `sph-validate`, which writes docs/validation/README.md). Tolerances are the issue's bars unless a
-//! test's doc comment justifies another at CI size.
+//! The validation cases of issue 3 at CI size (the full-resolution runs are `sph-validate`,
+//! which writes docs/validation/README.md). Tolerances are the issue's bars unless a test's doc
+//! comment justifies another at CI size.
 
 use sph_solver::testing::sample;
 use sph_validation::cases::{

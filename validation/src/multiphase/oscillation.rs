@@ -57,8 +57,8 @@
 //! **The mode's energy budget.** The check also reports the damping rate each force term
 //! contributes: with q = ½ Σ m (x² − y²) of the liquid about its centre, q̈ = Σ_k Q_k + Σ m
 //! (u² − v²) exactly, Q_k = Σ F_k·(x, −y) the generalized force of term k (pressure, surface
-//! tension, the rest: viscosity; [`sph_solver::sim::Simulation::force_terms`]), and between two passes
-//! of the drop through round (q = 0, where the conservative work cancels) a term
+//! tension, the rest: viscosity; [`sph_solver::sim::Simulation::force_terms`]), and between two
+//! passes of the drop through round (q = 0, where the conservative work cancels) a term
 //! Q = −k q − 2β q̇ does the work −2β ∫ q̇² dt, so β_k = −∫ Q_k q̇ dt / (2 ∫ q̇² dt). The liquid's
 //! budget is not the drop's at ratio 1 (the gas carries half the mode's inertia and reaches the
 //! liquid only through the pressure), but a surface force that feeds the mode shows as a
@@ -165,8 +165,8 @@ fn median(v: &mut [Real]) -> Real {
 
 /// The drop's mode-2 coordinate q = ½ Σ m (x² − y²) of the liquid about its centre of mass, its
 /// rate q̇ = Σ m (x u − y v), and the generalized forces Q = Σ F·(x, −y) of each force term
-/// ([`sph_solver::sim::ForceTerms`]) with the kinetic part Σ m (u² − v²) (velocities relative to the
-/// liquid's mean), so that q̈ = Q_pressure + Q_surface + Q_other + kinetic (exactly in
+/// ([`sph_solver::sim::ForceTerms`]) with the kinetic part Σ m (u² − v²) (velocities relative to
+/// the liquid's mean), so that q̈ = Q_pressure + Q_surface + Q_other + kinetic (exactly in
 /// continuous time).
 #[derive(Clone, Copy, Debug)]
 struct ModeSample {
