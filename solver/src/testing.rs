@@ -8,7 +8,7 @@ use crate::math::Real;
 use std::path::PathBuf;
 
 /// The repository's `samples/` directory.
-pub fn samples_dir() -> PathBuf {
+fn samples_dir() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../samples"))
 }
 
