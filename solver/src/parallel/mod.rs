@@ -1,7 +1,6 @@
 //! The MPI layer of the solver: Cartesian domain decomposition ([`decomp`]), migration, halo
 //! and ghost refresh ([`exchange`]), parallel output pieces and their manifest ([`pieces`]),
-//! the start of a run on many ranks with restart on any rank count ([`run`]), and the scaling
-//! benchmark ([`bench`](mod@bench)).
+//! and the start of a run on many ranks with restart on any rank count ([`run`]).
 //!
 //! [`Exchange`] is the MPI implementation of [`crate::comm::Communicator`], the seam through
 //! which a [`crate::sim::Simulation`] talks to the other ranks (the order of the calls in a
@@ -20,7 +19,6 @@
 //! Fields a future physics module adds to [`Particles`] must be carried by [`exchange`]'s
 //! migration and halo records as they are by the compaction.
 
-pub mod bench;
 pub mod decomp;
 pub mod exchange;
 pub mod pieces;

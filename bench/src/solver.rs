@@ -1,4 +1,4 @@
-//! `sph-solve bench`: microseconds per particle-step on periodic boxes with small random
+//! `sph-bench solver`: microseconds per particle-step on periodic boxes with small random
 //! velocities (Wendland, h = 1.3 dx unless the configuration says quintic), for the default
 //! configuration and with each of the paper's optimizations switched off.
 //!
@@ -6,22 +6,23 @@
 //! memory order of a long run; the sorted configurations restore cell order at the first
 //! compaction, the unsorted one keeps the scattered order, which is the ablation.
 //!
-//! The `two-phase` line times the default configuration on the same box holding
-//! a liquid slab (the middle third along the last axis) in gas, with the seed paper's Table I
-//! fluids (air 1 kg/m³ and 1.8e-5 Pa s, liquid 770 kg/m³ and 1.56e-3 Pa s, σ = 0.0275 N/m), so
-//! it adds the multiphase density and pressure, the colour gradients, curvature and CSF passes of
-//! [`crate::physics::surface_tension`]. Two flat interfaces in an n-particle-wide box put about
-//! 4 × 2.6 / n of the particles in the resolved interface band (16 % at n = 64), many more than
-//! an atomizer run has, so the figure is an upper bound of the surface-tension cost. The
-//! `two-phase/default` ratio is printed from the same run.
+//! The `two-phase` line times the default configuration on the same box holding a liquid slab
+//! (the middle third along the last axis) in gas ([`two_phase_box_case`], the seed paper's
+//! Table I fluids), so it adds the multiphase density and pressure, the colour gradients,
+//! curvature and CSF passes of `sph_solver::physics::surface_tension`. Two flat interfaces in an
+//! n-particle-wide box put about 4 × 2.6 / n of the particles in the resolved interface band
+//! (16 % at n = 64), many more than an atomizer run has, so the figure is an upper bound of the
+//! surface-tension cost. The `two-phase/default` ratio is printed from the same run.
 
-use crate::case::{Case, CaseError};
-use crate::driver::simulation_from_case;
-use crate::kernel::{Kernel, Quintic, Wendland};
-use crate::sim::{Simulation, TimerPhase};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use sph_solver::case::{Case, CaseError};
+use sph_solver::dispatch::{with_dimension_and_kernel, Typed};
+use sph_solver::driver::simulation_from_case;
+use sph_solver::kernel::Kernel;
+use sph_solver::sim::{BlowUp, Simulation, TimerPhase};
+use sph_solver::testing::two_phase_box_case;
 use std::path::Path;
 use std::time::Instant;
 
@@ -110,62 +111,6 @@ velocity = {{ type = "random", amplitude = 0.1, seed = 42 }}
     )
 }
 
-/// The case text of the two-phase box: the periodic box of [`periodic_box_case`] (default
-/// configuration) with a liquid slab over the middle third of the last axis, gas elsewhere, and
-/// surface tension between them (see the module doc).
-pub fn two_phase_box_case(dimension: usize, n: usize) -> String {
-    let dx = 1.0 / n as f64;
-    let v = |x: f64| vec![format!("{x:?}"); dimension].join(", ");
-    let slab = |x: f64| {
-        let mut c = vec!["-1.0".to_string(); dimension];
-        c[dimension - 1] = format!("{x:?}");
-        c.join(", ")
-    };
-    let slab_max = |x: f64| {
-        let mut c = vec!["2.0".to_string(); dimension];
-        c[dimension - 1] = format!("{x:?}");
-        c.join(", ")
-    };
-    format!(
-        r#"name = "bench-two-phase-{dimension}d"
-dimension = {dimension}
-dx = {dx:?}
-kernel = "wendland"
-domain = {{ min = [{zero}], max = [{one}], periodic = [{periodic}] }}
-physics = {{ background_pressure = 1000.0 }}
-time = {{ end_time = 1.0, output_interval = 1.0 }}
-[[phase]]
-name = "air"
-kind = "gas"
-rest_density = 1.0
-viscosity = 1.8e-5
-gamma = 1.4
-[[phase]]
-name = "liquid"
-kind = "liquid"
-rest_density = 770.0
-viscosity = 1.56e-3
-gamma = 7.0
-[[surface_tension]]
-phases = ["liquid", "air"]
-coefficient = 0.0275
-[[fluid]]
-phase = "liquid"
-shape = {{ type = "box", min = [{lo}], max = [{hi}] }}
-velocity = {{ type = "random", amplitude = 0.1, seed = 42 }}
-[[fluid]]
-phase = "air"
-shape = {{ type = "box", min = [{zero}], max = [{one}] }}
-velocity = {{ type = "random", amplitude = 0.1, seed = 43 }}
-"#,
-        zero = v(0.0),
-        one = v(1.0),
-        periodic = vec!["true"; dimension].join(", "),
-        lo = slab(1.0 / 3.0),
-        hi = slab_max(2.0 / 3.0),
-    )
-}
-
 fn shuffle<const D: usize, K: Kernel<D>>(sim: &mut Simulation<D, K>) {
     let p = &mut sim.parts;
     let mut perm: Vec<usize> = (0..p.n_real).collect();
@@ -193,7 +138,7 @@ fn time_sim<const D: usize, K: Kernel<D>>(
 ) -> Result<BenchResult, CaseError> {
     let mut sim = simulation_from_case::<D, K>(case, None)?;
     shuffle(&mut sim);
-    let blow = |e: crate::sim::BlowUp| case.invalid("bench", e.to_string());
+    let blow = |e: BlowUp| case.invalid("bench", e.to_string());
     sim.initialize().map_err(blow)?;
     sim.step().map_err(blow)?;
     sim.timers.reset();
@@ -225,22 +170,26 @@ pub fn bench_config(
 ) -> Result<BenchResult, CaseError> {
     let text = periodic_box_case(dimension, n, config);
     let case = Case::parse(&text, Path::new("(benchmark case)"))?;
-    match (dimension, config.quintic) {
-        (2, false) => time_sim::<2, Wendland>(&case, steps),
-        (2, true) => time_sim::<2, Quintic>(&case, steps),
-        (_, false) => time_sim::<3, Wendland>(&case, steps),
-        (_, true) => time_sim::<3, Quintic>(&case, steps),
-    }
+    timed(&case, steps)
 }
 
 /// Time the two-phase box (surface tension on) of `n`^D particles.
 pub fn bench_two_phase(dimension: usize, n: usize, steps: u64) -> Result<BenchResult, CaseError> {
     let text = two_phase_box_case(dimension, n);
     let case = Case::parse(&text, Path::new("(two-phase benchmark case)"))?;
-    match dimension {
-        2 => time_sim::<2, Wendland>(&case, steps),
-        _ => time_sim::<3, Wendland>(&case, steps),
+    timed(&case, steps)
+}
+
+/// [`time_sim`] with the case's dimension and kernel.
+fn timed(case: &Case, steps: u64) -> Result<BenchResult, CaseError> {
+    struct Timed<'a>(&'a Case, u64);
+    impl Typed for Timed<'_> {
+        type Output = Result<BenchResult, CaseError>;
+        fn call<const D: usize, K: Kernel<D>>(self) -> Self::Output {
+            time_sim::<D, K>(self.0, self.1)
+        }
     }
+    with_dimension_and_kernel(case.dimension, case.kernel, Timed(case, steps))
 }
 
 fn print_result(name: &str, dim: usize, r: &BenchResult) {
@@ -331,7 +280,7 @@ mod tests {
     fn two_phase_box_has_a_liquid_slab_with_surface_tension() {
         let n = 12;
         let case = Case::parse(&two_phase_box_case(3, n), Path::new("(test)")).unwrap();
-        let sim = simulation_from_case::<3, Wendland>(&case, None).unwrap();
+        let sim = simulation_from_case::<3, sph_solver::kernel::Wendland>(&case, None).unwrap();
         assert!(sim.surface.is_active());
         let liquid = (0..sim.parts.n_real)
             .filter(|&i| sim.parts.phase[i] == 1)
