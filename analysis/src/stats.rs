@@ -21,7 +21,7 @@ use crate::records::DropletRecord;
 pub struct StatsFilter {
     /// Inclusive step range.
     pub steps: Option<(u64, u64)>,
-    /// Keep d ≥ this (e.g. 14 µm, the camera limit in the seed paper).
+    /// Keep d ≥ this (e.g. 14 µm, the camera limit of Braun et al.).
     pub min_diameter: Option<Real>,
     /// Keep d ≤ this.
     pub max_diameter: Option<Real>,

@@ -7,7 +7,7 @@
 //! compaction, the unsorted one keeps the scattered order, which is the ablation.
 //!
 //! The `two-phase` line times the default configuration on the same box holding a liquid slab
-//! (the middle third along the last axis) in gas ([`two_phase_box_case`], the seed paper's
+//! (the middle third along the last axis) in gas ([`two_phase_box_case`], Braun et al.'s
 //! Table I fluids), so it adds the multiphase density and pressure, the colour gradients,
 //! curvature and CSF passes of `sph_solver::physics::surface_tension`. Two flat interfaces in an
 //! n-particle-wide box put about 4 × 2.6 / n of the particles in the resolved interface band

@@ -149,7 +149,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         .build()
         .context("thread pool")?;
     println!(
-        "# sph-surface bench: alpha = {} dx, cell = {} dx, {} threads for the parallel runs",
+        "# sph-bench surface: alpha = {} dx, cell = {} dx, {} threads for the parallel runs",
         args.alpha, args.cell, args.threads
     );
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();

@@ -2,7 +2,7 @@
 //!
 //! The compaction that drops ghosts (and migrated particles, [`Compactor::compact_dropping`]) writes the kept
 //! particles into fresh arrays in cell order: a counting sort by cell that the deletion pass pays
-//! for anyway (the seed paper's "sorted for free"). With `sorted = false` the data keep their order
+//! for anyway (Braun et al.'s "sorted for free"). With `sorted = false` the data keep their order
 //! and only the index list `order` is sorted, which is the ablation the benchmark measures.
 
 use crate::grid::Grid;

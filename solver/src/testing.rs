@@ -23,7 +23,7 @@ pub fn sample(name: &str, dx: Option<Real>) -> Result<Case, CaseError> {
 
 /// The case text of a periodic box of `n`^D particles (Wendland, default numerics) holding a
 /// liquid slab over the middle third of the last axis and gas elsewhere, with surface tension
-/// between them: the seed paper's Table I fluids (air 1 kg/m³ and 1.8e-5 Pa s, liquid
+/// between them: Braun et al.'s Table I fluids (air 1 kg/m³ and 1.8e-5 Pa s, liquid
 /// 770 kg/m³ and 1.56e-3 Pa s, σ = 0.0275 N/m), small random velocities. It exercises every
 /// multiphase pass (density and pressure, colour gradients, curvature, CSF) with ghosts across
 /// every face.

@@ -1,7 +1,7 @@
-//! The multiphase validation cases of issue 4 at CI size (the full-resolution runs are
-//! `sph-validate`). Tolerances are the issue's acceptance bars; the spurious-current
-//! capillary number is a goal (< 1e-3) the issue asks to report, so the static-droplet tests
-//! print it and assert only the Laplace jump.
+//! The multiphase validation cases at CI size (the full-resolution runs are `sph-validate`).
+//! Tolerances are the acceptance bars of the validation report; the spurious-current capillary
+//! number is a goal (< 1e-3) that is reported, so the static-droplet tests print it and assert
+//! only the Laplace jump.
 
 use sph_solver::driver::simulation_from_case;
 use sph_solver::kernel::Wendland;
@@ -36,7 +36,7 @@ fn square_droplet_relaxes_to_a_circle() {
 
 /// CI size R/dx = 12.5: the fitted damped period is 1.16 % off the linear viscous mode 2 of
 /// the drop in its box at the drop's radius as run (0.41 % at ratio 770), 9.0 % longer than
-/// Lamb's inviscid period (1.6 % at ratio 770; `validation::multiphase::oscillation`). Both
+/// Lamb's inviscid period (1.6 % at ratio 770; `sph_validation::multiphase::oscillation`). Both
 /// oscillation tests also check that the interface stays closed (no void between the
 /// phases).
 #[test]
@@ -61,7 +61,7 @@ fn channel_inlet_outlet_profile_and_mass_balance() {
     assert_passed(&channel_inlet_outlet(&case).unwrap());
 }
 
-/// CI size R/dx = 7.5 (27 000 particles, run to t = 2.4, ~3 min); the issue's 10 % bar for the
+/// CI size R/dx = 7.5 (27 000 particles, run to t = 2.4, ~3 min); the 10 % bar for the
 /// 3D Laplace jump 2σ/R: the mean over t ∈ [1.2, 2.4] is +5.98 %.
 #[test]
 fn static_droplet_3d_laplace_jump() {

@@ -1,4 +1,4 @@
-//! `sph-solve extrude`: a 2D state → a 3D slab periodic in z (the seed paper's workflow for the
+//! `sph-solve extrude`: a 2D state → a 3D slab periodic in z (Braun et al.'s workflow for the
 //! 3D atomizer: establish the flow in 2D, extrude, continue in 3D).
 //!
 //! Choices made here:
