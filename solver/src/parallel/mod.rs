@@ -187,21 +187,24 @@ impl<const D: usize> Exchange<D> {
     }
 }
 
-impl<const D: usize> Reduce for Exchange<D> {
-    fn sum_in_place(&self, values: &mut [Real]) {
+impl<const D: usize> Exchange<D> {
+    /// Each entry of `values` replaced by its sum over the ranks.
+    fn sum_over_ranks<T: Equivalence + Copy>(&self, values: &mut [T]) {
         let t0 = std::time::Instant::now();
         let local = values.to_vec();
         self.world
             .all_reduce_into(&local[..], values, SystemOperation::sum());
         self.add_time(t0.elapsed().as_secs_f64());
     }
+}
+
+impl<const D: usize> Reduce for Exchange<D> {
+    fn sum_in_place(&self, values: &mut [Real]) {
+        self.sum_over_ranks(values);
+    }
 
     fn sum_counts_in_place(&self, values: &mut [u64]) {
-        let t0 = std::time::Instant::now();
-        let local = values.to_vec();
-        self.world
-            .all_reduce_into(&local[..], values, SystemOperation::sum());
-        self.add_time(t0.elapsed().as_secs_f64());
+        self.sum_over_ranks(values);
     }
 
     fn max(&self, v: Real) -> Real {

@@ -2,7 +2,7 @@
 //! force feeds or drains a drop's oscillation): recomputed from the state the last step's
 //! accelerations were computed on, so the three parts add up to the force the step used.
 
-use super::{surface_forces, Simulation};
+use super::Simulation;
 use crate::kernel::Kernel;
 use crate::math::Vector;
 use crate::pairs::OWNED_FLUID;
@@ -30,19 +30,10 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
     pub fn force_terms(&mut self) -> ForceTerms<D> {
         let n = self.parts.n_real;
         let len = self.parts.len();
-        // `surface_forces` adds to the acceleration buffer: lend it a zeroed one.
+        // The surface-tension stage adds to the acceleration buffer: lend it a zeroed one.
         let mut surface = vec![[0.0; D]; len];
         std::mem::swap(&mut surface, &mut self.parts.acc);
-        if self.surface.is_active() {
-            surface_forces(
-                &mut self.surface,
-                &self.kernel,
-                &self.ws.pairs,
-                &mut self.parts,
-                self.physics.gradient_scale,
-                self.comm.as_mut(),
-            );
-        }
+        self.surface_tension();
         std::mem::swap(&mut surface, &mut self.parts.acc);
         let mut pressure = vec![[0.0; D]; len];
         let scale = self.physics.gradient_scale;
