@@ -1,8 +1,18 @@
-//! Parsing of the CLI's small value languages (periodic axes, regions, bins), kept in the
-//! library so they are tested and the binary stays a thin shell. Step selections are
-//! [`sph_h5part::StepSelection`], the syntax of every command.
+//! The `sph-analysis` command line: its arguments ([`Cli`]), what each command does with the
+//! library's entry points ([`run`]: progress bars and printed summaries over
+//! [`crate::commands`]), and the parsers of its small value languages (periodic axes, regions,
+//! bins), kept here so they are tested. Step selections are [`sph_h5part::StepSelection`], the
+//! syntax of every command.
 
+use crate::commands::{self, Plan};
 use crate::math::{Periodic, Real, AXIS_NAMES};
+use crate::{write_statistics, Dim, Params, StatsFilter};
+use anyhow::{Context, Result};
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use sph_h5part::schema::{PHASE_LIQUID, PHASE_WALL};
+use sph_h5part::{StepSelection, STEP_SELECTION_HELP};
+use std::path::PathBuf;
 
 /// Parses `AXIS=LO:HI` (e.g. `z=0:0.004`) into `periodic`.
 pub fn parse_periodic(specs: &[String]) -> Result<Periodic, String> {
@@ -50,6 +60,268 @@ pub fn parse_bins(s: &str) -> Result<(Real, Real, usize), String> {
             n.trim().parse().map_err(|_| bad())?,
         )),
         _ => Err(bad()),
+    }
+}
+
+/// The `sph-analysis` command line.
+#[derive(Parser)]
+#[command(
+    name = "sph-analysis",
+    version,
+    about = "Spray analysis of SPH output: droplets, size statistics, breakup tracking"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Label the liquid into droplets and write one row per droplet per step.
+    Droplets {
+        /// H5Part file(s) of one series, in time order.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        #[command(flatten)]
+        analysis: AnalysisArgs,
+        /// Droplet table (CSV).
+        #[arg(long, short)]
+        output: PathBuf,
+        /// Also write the records as an H5Part/HDF5 file.
+        #[arg(long)]
+        hdf5: Option<PathBuf>,
+    },
+    /// Size statistics of droplet tables: table on stdout, CSVs and PNG plots.
+    Stats {
+        /// Droplet table(s) written by `sph-analysis droplets`.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Steps of the droplet tables to include: one range `A:B`, `A:` or `:B` (inclusive).
+        #[arg(long)]
+        steps: Option<StepSelection>,
+        /// Keep droplets with diameter ≥ this [m] (e.g. 14e-6).
+        #[arg(long)]
+        min_diameter: Option<f64>,
+        /// Keep droplets with diameter ≤ this [m].
+        #[arg(long)]
+        max_diameter: Option<f64>,
+        /// Drop droplets touching a wall.
+        #[arg(long)]
+        detached_only: bool,
+        /// Keep droplets centred in `x0,y0,z0:x1,y1,z1`.
+        #[arg(long)]
+        region: Option<String>,
+        /// Histogram bins `lo:hi:n` [m]; default 20 bins from 0 to the largest diameter.
+        #[arg(long)]
+        bins: Option<String>,
+        /// Logarithmic bins (lo > 0).
+        #[arg(long)]
+        log_bins: bool,
+        /// Directory for stats_*.csv and the PNG plots.
+        #[arg(long)]
+        output_dir: Option<PathBuf>,
+        /// Write the CSVs only.
+        #[arg(long)]
+        no_plots: bool,
+    },
+    /// Link droplets of consecutive steps by shared particle ids: events, trajectories.
+    Track {
+        /// H5Part file(s) of one series, in time order.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        #[command(flatten)]
+        analysis: AnalysisArgs,
+        /// Link droplets sharing at least this many particles.
+        #[arg(long, default_value_t = 1)]
+        min_shared: u64,
+        /// Directory for events.csv and trajectories.csv.
+        #[arg(long)]
+        output_dir: PathBuf,
+    },
+}
+
+#[derive(Args)]
+struct AnalysisArgs {
+    #[arg(long, help = STEP_SELECTION_HELP)]
+    steps: Option<StepSelection>,
+    /// Link length in units of dx.
+    #[arg(long, default_value_t = 1.5)]
+    link: f64,
+    /// Particle spacing (default: the file attribute `dx`).
+    #[arg(long)]
+    dx: Option<f64>,
+    /// Dimension 2 or 3 (default: the file attribute `dimension`, else 3).
+    #[arg(long)]
+    dim: Option<u64>,
+    /// Phase(s) analysed as droplets.
+    #[arg(long = "phase", default_values_t = [PHASE_LIQUID])]
+    phases: Vec<u8>,
+    /// Phase(s) that are walls.
+    #[arg(long = "wall-phase", default_values_t = [PHASE_WALL])]
+    wall_phases: Vec<u8>,
+    /// Periodic axis `AXIS=LO:HI` (repeatable), e.g. `z=0:0.004`.
+    #[arg(long = "periodic")]
+    periodic: Vec<String>,
+    /// Out-of-core labelling with this many slabs.
+    #[arg(long)]
+    slabs: Option<usize>,
+    /// Slab axis: x, y or z.
+    #[arg(long, default_value = "x")]
+    slab_axis: String,
+    /// Elements per streamed read.
+    #[arg(long, default_value_t = 1 << 18)]
+    chunk: usize,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+impl AnalysisArgs {
+    fn params(&self) -> Result<Params> {
+        let dim = match self.dim {
+            None => None,
+            Some(d) => {
+                Some(Dim::from_count(d).with_context(|| format!("--dim {d}: must be 2 or 3"))?)
+            }
+        };
+        let slab_axis = AXIS_NAMES
+            .iter()
+            .position(|a| *a == self.slab_axis)
+            .with_context(|| format!("--slab-axis {}: must be x, y or z", self.slab_axis))?;
+        Ok(Params {
+            link: self.link,
+            dx: self.dx,
+            dim,
+            phases: self.phases.clone(),
+            wall_phases: self.wall_phases.clone(),
+            periodic: parse_periodic(&self.periodic).map_err(anyhow::Error::msg)?,
+            chunk_len: self.chunk.max(1),
+            slabs: self.slabs,
+            slab_axis,
+            keep_particle_ids: false,
+        })
+    }
+
+    /// Opens every input and lists its selected steps.
+    fn plan(&self, inputs: &[PathBuf]) -> Result<Plan> {
+        let range = self.steps.clone().unwrap_or_else(StepSelection::all);
+        Ok(Plan::open(inputs, &range)?)
+    }
+
+    fn progress(&self, total: usize) -> ProgressBar {
+        if self.quiet {
+            return ProgressBar::hidden();
+        }
+        let bar = ProgressBar::new(total as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} steps {msg}")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        bar
+    }
+}
+
+/// Run one command of the command line.
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Droplets {
+            inputs,
+            analysis,
+            output,
+            hdf5,
+        } => {
+            let params = analysis.params()?;
+            let plan = analysis.plan(&inputs)?;
+            let bar = analysis.progress(plan.steps());
+            let droplets =
+                commands::droplets(&plan, &params, &output, hdf5.as_deref(), |step, n| {
+                    bar.set_message(format!("step {step}: {n} droplets"));
+                    bar.inc(1);
+                })?;
+            bar.finish_and_clear();
+            println!("{droplets} droplet records written to {}", output.display());
+            Ok(())
+        }
+        Command::Stats {
+            inputs,
+            steps,
+            min_diameter,
+            max_diameter,
+            detached_only,
+            region,
+            bins,
+            log_bins,
+            output_dir,
+            no_plots,
+        } => {
+            let steps_filter = match &steps {
+                None => None,
+                Some(r) => Some(
+                    r.bounds()
+                        .context("--steps for stats must be one range `A:B`")?,
+                ),
+            };
+            let filter = StatsFilter {
+                steps: steps_filter,
+                min_diameter,
+                max_diameter,
+                detached_only,
+                region: region
+                    .as_deref()
+                    .map(parse_region)
+                    .transpose()
+                    .map_err(anyhow::Error::msg)?,
+            };
+            let bins = bins
+                .as_deref()
+                .map(parse_bins)
+                .transpose()
+                .map_err(anyhow::Error::msg)?;
+            let stats = commands::stats(&inputs, &filter, bins, log_bins)?;
+            println!("{stats}");
+            if let Some(dir) = output_dir {
+                for p in write_statistics(&stats, &dir, !no_plots)? {
+                    println!("wrote {}", p.display());
+                }
+            }
+            Ok(())
+        }
+        Command::Track {
+            inputs,
+            analysis,
+            min_shared,
+            output_dir,
+        } => {
+            let mut params = analysis.params()?;
+            params.keep_particle_ids = true;
+            let plan = analysis.plan(&inputs)?;
+            let bar = analysis.progress(plan.steps());
+            let t = commands::track(&plan, &params, min_shared, |step, events| {
+                bar.set_message(format!("step {step}: {events} events"));
+                bar.inc(1);
+            })?;
+            bar.finish_and_clear();
+            let breakups = t
+                .events
+                .iter()
+                .filter(|e| e.kind == crate::EventKind::Breakup)
+                .count();
+            println!(
+                "{} events ({breakups} breakups, {} coalescences), {} trajectory points",
+                t.events.len(),
+                t.events.len() - breakups,
+                t.trajectories.len()
+            );
+            println!(
+                "wall-attached liquid: {} shedding breakups in {:.6e} s: frequency {:.6e} Hz",
+                t.wall_breakups, t.duration, t.wall_breakup_frequency
+            );
+            for p in t.write(&output_dir)? {
+                println!("wrote {}", p.display());
+            }
+            Ok(())
+        }
     }
 }
 

@@ -9,8 +9,9 @@
 //! droplet table those tools already wrote (PLY per step, CSV) instead.
 //!
 //! Entry point: [`record`] with [`RecordParams`]. Entity and timeline names are in [`entity`]
-//! and [`timeline`].
+//! and [`timeline`]; the `sph-view` command line is [`cli`].
 
+pub mod cli;
 mod colormap;
 mod computed;
 mod error;
