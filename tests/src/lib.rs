@@ -219,13 +219,16 @@ pub fn run(what: &str, cmd: &mut Command, limit: Duration) -> Output {
 }
 
 /// `mpirun --oversubscribe -n RANKS PROGRAM ARGS...` as root too (OpenMPI refuses root
-/// without the two `OMPI_ALLOW_RUN_AS_ROOT*` variables, which the Makefile also exports).
-pub fn mpirun(ranks: usize, program: &Path) -> Command {
+/// without the two `OMPI_ALLOW_RUN_AS_ROOT*` variables, which the Makefile also exports), with
+/// its OpenMPI session directory under `session` (a directory of the test's own): concurrent
+/// jobs sharing the default one race on creating and removing it.
+pub fn mpirun(ranks: usize, program: &Path, session: &Path) -> Command {
     let mut cmd = Command::new("mpirun");
     cmd.args(["--oversubscribe", "-n", &ranks.to_string()])
         .arg(program)
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1");
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .env("OMPI_MCA_orte_tmpdir_base", session);
     cmd
 }
 

@@ -153,7 +153,7 @@ fn run_pipeline(dir: &Path) -> Outputs {
     let run_dir = dir.join("run");
     run(
         "sph-solve under mpirun -n 2",
-        mpirun(2, &binary("sph-solve"))
+        mpirun(2, &binary("sph-solve"), dir)
             .arg("run")
             .arg(CASE)
             .arg("--out")

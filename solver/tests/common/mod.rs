@@ -63,11 +63,15 @@ pub fn python(script: &str) -> String {
 /// Run `sph-solve` on `n` ranks; a job that does not end within `limit` fails the test.
 pub fn mpirun(n: usize, args: &[&str], limit: Duration) -> (Output, Duration) {
     let start = Instant::now();
+    // Each job gets its own OpenMPI session directory: concurrent jobs sharing the default
+    // one race on creating and removing it ("mkdir … File exists", orte_init fails).
+    let session = tempfile::tempdir().unwrap();
     let mut child = Command::new("mpirun")
         .args(["-n", &n.to_string(), "--oversubscribe", BIN])
         .args(args)
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .env("OMPI_MCA_orte_tmpdir_base", session.path())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
