@@ -188,6 +188,16 @@ impl<const D: usize> Exchange<D> {
 }
 
 impl<const D: usize> Exchange<D> {
+    /// The particle imbalance (max/mean − 1) over the ranks once the particles the last
+    /// migration sent away are gone (a collective call).
+    fn imbalance_after_migration(&self, parts: &Particles<D>) -> Real {
+        let leaving = self.buffers.dropped.iter().filter(|&&d| d).count();
+        let t0 = std::time::Instant::now();
+        let imbalance = Decomposition::<D>::imbalance(&self.counts(parts.n_real - leaving));
+        self.add_time(t0.elapsed().as_secs_f64());
+        imbalance
+    }
+
     /// Each entry of `values` replaced by its sum over the ranks.
     fn sum_over_ranks<T: Equivalence + Copy>(&self, values: &mut [T]) {
         let t0 = std::time::Instant::now();
@@ -235,10 +245,7 @@ impl<const D: usize> Communicator<D> for Exchange<D> {
         if step < self.last_rebalance + self.interval {
             return;
         }
-        let leaving = self.buffers.dropped.iter().filter(|&&d| d).count();
-        let t0 = std::time::Instant::now();
-        let before = Decomposition::<D>::imbalance(&self.counts(parts.n_real - leaving));
-        self.add_time(t0.elapsed().as_secs_f64());
+        let before = self.imbalance_after_migration(parts);
         if before <= self.threshold {
             return;
         }
@@ -258,10 +265,7 @@ impl<const D: usize> Communicator<D> for Exchange<D> {
         );
         self.add_time(s);
         *grid = self.local_grid();
-        let leaving = self.buffers.dropped.iter().filter(|&&d| d).count();
-        let t0 = std::time::Instant::now();
-        let after = Decomposition::<D>::imbalance(&self.counts(parts.n_real - leaving));
-        self.add_time(t0.elapsed().as_secs_f64());
+        let after = self.imbalance_after_migration(parts);
         self.events.push(format!(
             "step {step}: re-balanced, particle imbalance (max/mean - 1) {:.1}% -> {:.1}%, cuts {:?}",
             100.0 * before,
