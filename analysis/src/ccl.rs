@@ -143,6 +143,14 @@ pub enum CclError {
     },
     #[error("{0} particles exceed the 2^32 - 1 the labelling indexes")]
     TooMany(usize),
+    #[error("particle index {index} has {axis} = {value}, outside the periodic axis {axis}={lo}:{hi} (see --periodic)")]
+    OutsidePeriod {
+        axis: &'static str,
+        index: usize,
+        value: Real,
+        lo: Real,
+        hi: Real,
+    },
 }
 
 /// Labels the clusters of `positions` (kd-tree + parallel union–find). `particle_ids`, when
@@ -223,6 +231,18 @@ pub(crate) fn validate(
                     axis: AXIS_NAMES[a],
                     period,
                     link,
+                });
+            }
+            // A particle outside its periodic box means the bounds are not the domain's:
+            // wrapping it would join droplets that are apart.
+            let axis = positions.axes()[a];
+            if let Some(index) = axis.iter().position(|&v| v < lo || v > hi) {
+                return Err(CclError::OutsidePeriod {
+                    axis: AXIS_NAMES[a],
+                    index,
+                    value: axis[index],
+                    lo,
+                    hi,
                 });
             }
         }

@@ -7,7 +7,7 @@
 use crate::commands::{self, Plan};
 use crate::math::{Periodic, Real, AXIS_NAMES};
 use crate::{write_statistics, Dim, Params, StatsFilter};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use sph_h5part::schema::{PHASE_LIQUID, PHASE_WALL};
@@ -100,10 +100,10 @@ enum Command {
         #[arg(long)]
         steps: Option<StepSelection>,
         /// Keep droplets with diameter ≥ this [m] (e.g. 14e-6).
-        #[arg(long)]
+        #[arg(long, value_parser = sph_cli::finite)]
         min_diameter: Option<f64>,
         /// Keep droplets with diameter ≤ this [m].
-        #[arg(long)]
+        #[arg(long, value_parser = sph_cli::finite)]
         max_diameter: Option<f64>,
         /// Drop droplets touching a wall.
         #[arg(long)]
@@ -131,8 +131,8 @@ enum Command {
         inputs: Vec<PathBuf>,
         #[command(flatten)]
         analysis: AnalysisArgs,
-        /// Link droplets sharing at least this many particles.
-        #[arg(long, default_value_t = 1)]
+        /// Link droplets sharing at least this many particles (≥ 1).
+        #[arg(long, default_value_t = 1, value_parser = sph_cli::positive::<u64>)]
         min_shared: u64,
         /// Directory for events.csv and trajectories.csv.
         #[arg(long)]
@@ -145,10 +145,10 @@ struct AnalysisArgs {
     #[arg(long, help = STEP_SELECTION_HELP)]
     steps: Option<StepSelection>,
     /// Link length in units of dx.
-    #[arg(long, default_value_t = 1.5)]
+    #[arg(long, default_value_t = 1.5, value_parser = sph_cli::positive_finite)]
     link: f64,
     /// Particle spacing (default: the file attribute `dx`).
-    #[arg(long)]
+    #[arg(long, value_parser = sph_cli::positive_finite)]
     dx: Option<f64>,
     /// Dimension 2 or 3 (default: the file attribute `dimension`, else 3).
     #[arg(long)]
@@ -162,14 +162,14 @@ struct AnalysisArgs {
     /// Periodic axis `AXIS=LO:HI` (repeatable), e.g. `z=0:0.004`.
     #[arg(long = "periodic")]
     periodic: Vec<String>,
-    /// Out-of-core labelling with this many slabs.
-    #[arg(long)]
+    /// Out-of-core labelling with this many slabs (≥ 1).
+    #[arg(long, value_parser = sph_cli::positive::<usize>)]
     slabs: Option<usize>,
     /// Slab axis: x, y or z.
     #[arg(long, default_value = "x")]
     slab_axis: String,
-    /// Elements per streamed read.
-    #[arg(long, default_value_t = 1 << 18)]
+    /// Elements per streamed read (≥ 1; memory is proportional to it).
+    #[arg(long, default_value_t = 1 << 18, value_parser = sph_cli::positive::<usize>)]
     chunk: usize,
     /// No progress bar.
     #[arg(long, short)]
@@ -180,22 +180,35 @@ impl AnalysisArgs {
     fn params(&self) -> Result<Params> {
         let dim = match self.dim {
             None => None,
-            Some(d) => {
-                Some(Dim::from_count(d).with_context(|| format!("--dim {d}: must be 2 or 3"))?)
-            }
+            Some(d) => Some(
+                Dim::from_count(d)
+                    .ok_or_else(|| sph_cli::usage(format!("--dim {d}: must be 2 or 3")))?,
+            ),
         };
         let slab_axis = AXIS_NAMES
             .iter()
             .position(|a| *a == self.slab_axis)
-            .with_context(|| format!("--slab-axis {}: must be x, y or z", self.slab_axis))?;
+            .ok_or_else(|| {
+                sph_cli::usage(format!("--slab-axis {}: must be x, y or z", self.slab_axis))
+            })?;
+        // A streamed read holds a few columns of `chunk` values of 8 bytes; each slab keeps
+        // its bounds and a range per chunk.
+        sph_cli::check_memory(
+            &format!("--chunk {}", self.chunk),
+            (self.chunk as u64).saturating_mul(8 * 8),
+            None,
+        )?;
+        if let Some(n) = self.slabs {
+            sph_cli::check_memory(&format!("--slabs {n}"), (n as u64).saturating_mul(64), None)?;
+        }
         Ok(Params {
             link: self.link,
             dx: self.dx,
             dim,
             phases: self.phases.clone(),
             wall_phases: self.wall_phases.clone(),
-            periodic: parse_periodic(&self.periodic).map_err(anyhow::Error::msg)?,
-            chunk_len: self.chunk.max(1),
+            periodic: parse_periodic(&self.periodic).map_err(sph_cli::usage)?,
+            chunk_len: self.chunk,
             slabs: self.slabs,
             slab_axis,
             keep_particle_ids: false,
@@ -255,13 +268,13 @@ pub fn run(cli: Cli) -> Result<()> {
             output_dir,
             no_plots,
         } => {
-            let steps_filter = match &steps {
-                None => None,
-                Some(r) => Some(
-                    r.bounds()
-                        .context("--steps for stats must be one range `A:B`")?,
-                ),
-            };
+            let steps_filter =
+                match &steps {
+                    None => None,
+                    Some(r) => Some(r.bounds().ok_or_else(|| {
+                        sph_cli::usage("--steps for stats must be one range `A:B`")
+                    })?),
+                };
             let filter = StatsFilter {
                 steps: steps_filter,
                 min_diameter,
@@ -271,13 +284,13 @@ pub fn run(cli: Cli) -> Result<()> {
                     .as_deref()
                     .map(parse_region)
                     .transpose()
-                    .map_err(anyhow::Error::msg)?,
+                    .map_err(sph_cli::usage)?,
             };
             let bins = bins
                 .as_deref()
                 .map(parse_bins)
                 .transpose()
-                .map_err(anyhow::Error::msg)?;
+                .map_err(sph_cli::usage)?;
             let stats = commands::stats(&inputs, &filter, bins, log_bins)?;
             println!("{stats}");
             if let Some(dir) = output_dir {

@@ -218,6 +218,13 @@ pub fn read_csv(path: impl AsRef<Path>) -> Result<Vec<DropletRecord>, CsvError> 
             }
         };
         let droplet = int(2)?;
+        // The statistics sort, bin and weight by diameter: it must be a real size.
+        let diameter = real(6)?;
+        if !(diameter.is_finite() && diameter >= 0.0) {
+            return Err(malformed(format!(
+                "column `diameter`: {diameter} is not a finite size ≥ 0"
+            )));
+        }
         out.push(DropletRecord {
             step: int(0)?,
             time: real(1)?,
@@ -226,7 +233,7 @@ pub fn read_csv(path: impl AsRef<Path>) -> Result<Vec<DropletRecord>, CsvError> 
             particles: int(3)?,
             mass: real(4)?,
             volume: real(5)?,
-            diameter: real(6)?,
+            diameter,
             centre: [real(7)?, real(8)?, real(9)?],
             bbox_min: [real(10)?, real(11)?, real(12)?],
             bbox_max: [real(13)?, real(14)?, real(15)?],

@@ -16,12 +16,6 @@ pub enum Error {
     /// Reading the particle file failed (missing dataset, mismatched lengths, …).
     #[error(transparent)]
     H5Part(#[from] sph_h5part::Error),
-    #[error("{path}: Step#{step}: no particle of phase {phases:?} (is this the liquid phase? see --phase)")]
-    NoSelectedParticles {
-        path: PathBuf,
-        step: u64,
-        phases: Vec<u8>,
-    },
     #[error("{path}: no `dx` attribute; give the particle spacing with --dx")]
     NoDx { path: PathBuf },
     #[error("{path}: {problem}")]
@@ -32,7 +26,9 @@ pub enum Error {
         step: u64,
         source: CclError,
     },
-    #[error("{path}: tracking needs particle ids: Step#{step} has no dataset `id`")]
+    #[error(
+        "{path}: Step#{step}: no dataset `id` (droplets are named and tracked by particle id)"
+    )]
     NoParticleIds { path: PathBuf, step: u64 },
     #[error(transparent)]
     Csv(#[from] CsvError),

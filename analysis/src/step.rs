@@ -158,11 +158,27 @@ pub fn analyze_step_resolved(
     let phases = s.phase_mask(&params.phases)?;
     let walls: usize = params.wall_phases.iter().map(|&p| phases.count(p)).sum();
     let mask = phases.as_slice();
-    if phases.selected() == 0 {
-        return Err(Error::NoSelectedParticles {
+    // Droplets are named by their smallest particle id; row numbers instead would name
+    // different liquid in every step.
+    if !s.has(sph_h5part::schema::ID) {
+        return Err(Error::NoParticleIds {
             path: reader.path().to_path_buf(),
             step,
-            phases: params.phases.clone(),
+        });
+    }
+    // A step without liquid (before injection, after it all left) has no droplets: data, not
+    // an error, so a series goes on through it.
+    if phases.selected() == 0 {
+        return Ok(StepAnalysis {
+            step,
+            time,
+            records: Vec::new(),
+            clusters: Clusters {
+                labels: Vec::new(),
+                sizes: Vec::new(),
+                min_particle_id: Vec::new(),
+            },
+            particle_ids: params.keep_particle_ids.then(Vec::new),
         });
     }
     if params.slabs.is_some() {

@@ -204,9 +204,15 @@ fn bad_input_gives_clear_errors() {
     let no_liquid = dir.path().join("gas_only.h5part");
     write_h5part(&no_liquid, DX, 3, &[s]);
     let reader = sph_h5part::Reader::open(&no_liquid).unwrap();
-    let e = analyze_step(&reader, 0, &Params::default()).unwrap_err();
-    assert!(matches!(e, Error::NoSelectedParticles { .. }), "{e}");
-    assert!(e.to_string().contains("gas_only.h5part"), "{e}");
+    // A step without liquid has no droplets, with or without slabs.
+    for slabs in [None, Some(3)] {
+        let params = Params {
+            slabs,
+            ..Params::default()
+        };
+        let a = analyze_step(&reader, 0, &params).unwrap();
+        assert!(a.records.is_empty() && a.clusters.count() == 0);
+    }
     // Missing step.
     let e = analyze_step(&reader, 7, &Params::default())
         .unwrap_err()

@@ -22,6 +22,7 @@
 //!
 //! Every failure is an [`Error`] that names the file (and step and dataset where there is one).
 
+pub mod cli;
 mod error;
 mod inspect;
 mod merge;

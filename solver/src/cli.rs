@@ -11,6 +11,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use mpi::traits::*;
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 #[derive(Parser)]
 #[command(
@@ -40,10 +41,11 @@ pub enum Command {
         #[arg(long, required_unless_present = "restart")]
         out: Option<PathBuf>,
         /// Number of steps to take (default: up to the end time).
-        #[arg(long)]
+        #[arg(long, value_parser = sph_cli::positive::<u64>)]
         steps: Option<u64>,
-        /// Simulated time to stop at (default: the case's end_time).
-        #[arg(long)]
+        /// Simulated time to stop at, a finite number > 0 like the case's `time.end_time`
+        /// (default: the case's end_time).
+        #[arg(long, value_parser = sph_cli::positive_finite)]
         end_time: Option<f64>,
         /// Output directory of the run to continue.
         #[arg(long, requires = "from_step")]
@@ -60,13 +62,13 @@ pub enum Command {
         #[arg(long)]
         step: u64,
         /// Slab depth (a multiple of the case's dx).
-        #[arg(long)]
+        #[arg(long, value_parser = sph_cli::positive_finite)]
         depth: f64,
         /// The 3D file to write (one step, index 0).
         #[arg(long)]
         out: PathBuf,
         /// Particles per streamed chunk.
-        #[arg(long, default_value_t = 65536)]
+        #[arg(long, default_value_t = 65536, value_parser = sph_cli::positive::<usize>)]
         chunk: usize,
     },
 }
@@ -75,12 +77,13 @@ fn load(path: impl AsRef<std::path::Path>) -> Result<Case> {
     Ok(Case::load(path.as_ref())?)
 }
 
-/// Run one command on the ranks of `world` (a singleton without mpirun).
-pub fn run(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<()> {
+/// Run one command on the ranks of `world` (a singleton without mpirun); the exit code of a
+/// run that a signal stopped is the shell's for that signal (130 for SIGINT, 143 for SIGTERM).
+pub fn run(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<ExitCode> {
     let root = world.rank() == 0;
     // Commands other than `run` are serial: under mpirun, rank 0 does them.
     if !matches!(cli.command, Command::Run { .. }) && !root {
-        return Ok(());
+        return Ok(ExitCode::SUCCESS);
     }
     match cli.command {
         Command::Init { case, out } => {
@@ -111,7 +114,13 @@ pub fn run(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<()> {
                     out_dir: out.as_ref().context("--out is needed without --restart")?,
                 },
             };
-            let limits = RunLimits { steps, end_time };
+            let termination =
+                sph_cli::Termination::catch().context("cannot catch SIGINT and SIGTERM")?;
+            let limits = RunLimits {
+                steps,
+                end_time,
+                termination: Some(termination),
+            };
             let bar = if root && std::io::stderr().is_terminal() {
                 let b = ProgressBar::new(steps.unwrap_or(1000));
                 b.set_style(
@@ -155,6 +164,20 @@ pub fn run(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<()> {
             if let Some(b) = &bar {
                 b.finish_and_clear();
             }
+            if let Some(signal) = summary.interrupted {
+                if root {
+                    let last = summary.outputs.last().map_or(0, |r| r.index);
+                    let dir = summary.series.parent().unwrap_or(std::path::Path::new("."));
+                    println!(
+                        "stopped by {} after {} steps: output step {last} and the restart data are in {}; continue with --restart {} --from-step {last}",
+                        sph_cli::Termination::name(signal),
+                        summary.steps,
+                        summary.series.display(),
+                        dir.display()
+                    );
+                }
+                return Ok(ExitCode::from(sph_cli::Termination::exit_code(signal)));
+            }
             if root {
                 println!(
                     "done: {} steps in {:.1} s, output {}",
@@ -183,5 +206,5 @@ pub fn run(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<()> {
             );
         }
     }
-    Ok(())
+    Ok(ExitCode::SUCCESS)
 }

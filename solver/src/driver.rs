@@ -175,11 +175,14 @@ pub fn simulation_from_case<const D: usize, K: Kernel<D>>(
 }
 
 /// How far a run goes. With neither limit the case's end time applies.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Default)]
 pub struct RunLimits {
     /// Steps to take in this invocation.
     pub steps: Option<u64>,
     pub end_time: Option<Real>,
+    /// SIGINT/SIGTERM: when one arrives, the run finishes the step it is taking, writes it as
+    /// an output step and ends ([`RunSummary::interrupted`]).
+    pub termination: Option<sph_cli::Termination>,
 }
 
 /// Where a run starts.
@@ -201,6 +204,8 @@ pub struct RunSummary {
     pub outputs: Vec<OutputReport>,
     pub steps: u64,
     pub wall_seconds: Real,
+    /// The signal that stopped the run early, if one did.
+    pub interrupted: Option<i32>,
 }
 
 /// Callbacks of a run (called on rank 0 only).
@@ -275,6 +280,7 @@ pub fn time_loop<const D: usize, K: Kernel<D>>(
     let first_step = sim.step;
     let mut mark = (Instant::now(), sim.step);
     let mut outputs = Vec::new();
+    let mut interrupted = None;
     loop {
         if stop_step.is_some_and(|s| sim.step >= s) || sim.time >= end_time {
             break;
@@ -292,7 +298,18 @@ pub fn time_loop<const D: usize, K: Kernel<D>>(
         if root {
             (cb.on_step)(sim.time, sim.step);
         }
-        let finishing = stop_step.is_some_and(|s| sim.step >= s) || sim.time >= end_time;
+        // The largest signal number any rank received, so every rank stops after the same step.
+        let signal = limits
+            .termination
+            .as_ref()
+            .and_then(|t| t.requested())
+            .unwrap_or(0);
+        if signal != 0 || limits.termination.is_some() {
+            interrupted = Some(sim.reduce().max(Real::from(signal)) as i32).filter(|&s| s != 0);
+        }
+        let finishing = stop_step.is_some_and(|s| sim.step >= s)
+            || sim.time >= end_time
+            || interrupted.is_some();
         if sim.time >= next_output || finishing {
             index += 1;
             let flow = output.write(index, sim)?;
@@ -319,6 +336,9 @@ pub fn time_loop<const D: usize, K: Kernel<D>>(
             }
             outputs.push(report);
         }
+        if interrupted.is_some() {
+            break;
+        }
     }
     output.finish()?;
     Ok(RunSummary {
@@ -326,6 +346,7 @@ pub fn time_loop<const D: usize, K: Kernel<D>>(
         outputs,
         steps: sim.step - first_step,
         wall_seconds: started.elapsed().as_secs_f64(),
+        interrupted,
     })
 }
 

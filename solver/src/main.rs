@@ -2,23 +2,29 @@
 
 use clap::Parser;
 use mpi::traits::*;
+use std::process::ExitCode;
 
-fn main() {
+fn main() -> ExitCode {
+    sph_cli::restore_sigpipe();
     let cli = sph_solver::cli::Cli::parse();
     // MPI is initialized for every command (a singleton without mpirun). A failing rank of a
     // parallel job prints its error and aborts the job, so no other rank waits forever.
     let Some(universe) = mpi::initialize() else {
         eprintln!("sph-solve: error: MPI could not be initialized");
-        std::process::exit(1);
+        return ExitCode::from(sph_cli::EXIT_FAILURE);
     };
     let world = universe.world();
-    if let Err(e) = sph_solver::cli::run(cli, &world) {
-        if world.size() > 1 {
-            eprintln!("sph-solve: error (rank {}): {e:#}", world.rank());
-            world.abort(1);
+    match sph_solver::cli::run(cli, &world) {
+        Ok(code) => code,
+        Err(e) => {
+            if world.size() > 1 {
+                let line = sph_cli::one_line(&e);
+                eprintln!("sph-solve: error (rank {}): {line}", world.rank());
+                world.abort(i32::from(sph_cli::exit_code(&e)));
+            }
+            let code = sph_cli::report("sph-solve", &e);
+            drop(universe);
+            code
         }
-        eprintln!("sph-solve: error: {e:#}");
-        drop(universe);
-        std::process::exit(1);
     }
 }

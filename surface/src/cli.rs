@@ -4,7 +4,7 @@
 
 use crate::alpha3::{alpha_shape_3d_regularized, alpha_shape_3d_with_repair};
 use crate::check::{check_mesh, distance_stats, Analytic, MeshReport};
-use crate::iso::{iso_surface, IsoParams};
+use crate::iso::{iso_memory, iso_surface, IsoParams};
 use crate::load::{load_liquid, select_steps, Liquid, Phase};
 use crate::ply::{write_ply, write_polylines_ply, PlyOptions};
 use crate::smooth::{taubin, SmoothParams};
@@ -36,20 +36,24 @@ struct Input {
     #[arg(long, default_value = "liquid")]
     phase: Phase,
     /// Particle spacing, overriding the file's `dx` attribute.
-    #[arg(long)]
+    #[arg(long, value_parser = sph_cli::positive_finite)]
     dx: Option<f64>,
     /// Taubin smoothing iterations (λ|μ pairs; 0 = none).
     #[arg(long, default_value_t = 0)]
     smooth: usize,
     /// Taubin λ.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.5, value_parser = sph_cli::finite)]
     lambda: f64,
     /// Taubin μ.
-    #[arg(long, default_value_t = -0.53, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = -0.53, allow_hyphen_values = true, value_parser = sph_cli::finite)]
     mu: f64,
     /// Write ASCII PLY instead of binary little-endian.
     #[arg(long)]
     ascii: bool,
+    /// Memory the iso-surface grid may take (e.g. 4G; default: the available memory). A
+    /// finer --cell that needs more is refused before it is allocated.
+    #[arg(long, value_parser = sph_cli::bytes)]
+    memory: Option<u64>,
 }
 
 #[derive(Subcommand)]
@@ -59,7 +63,7 @@ enum Command {
         #[command(flatten)]
         input: Input,
         /// α in units of dx.
-        #[arg(long)]
+        #[arg(long, value_parser = sph_cli::positive_finite)]
         alpha: f64,
         /// Blocks of the block-parallel construction (0 = automatic, 1 = single).
         #[arg(long, default_value_t = 0)]
@@ -77,10 +81,10 @@ enum Command {
         #[command(flatten)]
         input: Input,
         /// Grid cell size in units of dx.
-        #[arg(long, default_value_t = 0.5)]
+        #[arg(long, default_value_t = 0.5, value_parser = sph_cli::positive_finite)]
         cell: f64,
         /// Kernel smoothing length in units of dx.
-        #[arg(long, default_value_t = 1.2)]
+        #[arg(long, default_value_t = 1.2, value_parser = sph_cli::positive_finite)]
         h: f64,
         /// Output PLY (`{step}` is replaced by the step index).
         #[arg(long, short)]
@@ -97,9 +101,9 @@ enum Command {
     Compare {
         #[command(flatten)]
         input: Input,
-        #[arg(long, default_value_t = 1.5)]
+        #[arg(long, default_value_t = 1.5, value_parser = sph_cli::positive_finite)]
         alpha: f64,
-        #[arg(long, default_value_t = 0.5)]
+        #[arg(long, default_value_t = 0.5, value_parser = sph_cli::positive_finite)]
         cell: f64,
         #[arg(long)]
         against: Option<Analytic>,
@@ -120,6 +124,9 @@ pub fn run(cli: Cli) -> Result<()> {
             exact,
             output,
         } => for_steps(&input, &output, |liq, dx, out| {
+            if liq.points.is_empty() {
+                return empty_mesh(out, &input);
+            }
             let params = AlphaParams { alpha, dx, blocks };
             if liq.dimension == 2 {
                 let pts: Vec<[f64; 2]> = liq.points.iter().map(|p| [p[0], p[1]]).collect();
@@ -159,7 +166,10 @@ pub fn run(cli: Cli) -> Result<()> {
             h,
             output,
         } => for_steps(&input, &output, |liq, dx, out| {
-            let mut mesh = iso(liq, dx, cell, h)?;
+            if liq.points.is_empty() {
+                return empty_mesh(out, &input);
+            }
+            let mut mesh = iso(liq, dx, cell, h, input.memory)?;
             smooth(&mut mesh, &input, dx)?;
             write_ply(out, &mesh, &ply_options(&input))?;
             Ok(summary(&check_mesh(&mesh)))
@@ -187,6 +197,9 @@ pub fn run(cli: Cli) -> Result<()> {
             if liq.dimension == 2 {
                 bail!("compare needs a 3D file");
             }
+            if liq.points.is_empty() {
+                bail!("no particle of phase {}: nothing to compare", input.phase);
+            }
             let mut a = alpha_shape_3d(
                 &liq.points,
                 &AlphaParams {
@@ -196,7 +209,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 },
             )?;
             liq.attach_attributes(&mut a);
-            let mut i = iso(liq, dx, cell, 1.2)?;
+            let mut i = iso(liq, dx, cell, 1.2, input.memory)?;
             smooth(&mut a, &input, dx)?;
             smooth(&mut i, &input, dx)?;
             let p = prefix.to_string_lossy();
@@ -285,20 +298,29 @@ fn ply_options(input: &Input) -> PlyOptions {
     }
 }
 
-fn iso(liq: &Liquid, dx: f64, cell: f64, h: f64) -> Result<Mesh> {
+/// A step without a particle of the phase: an empty mesh, so a series has a file per step.
+fn empty_mesh(out: &Path, input: &Input) -> Result<String> {
+    write_ply(out, &Mesh::default(), &ply_options(input))?;
+    Ok(format!("no particle of phase {}: empty mesh", input.phase))
+}
+
+fn iso(liq: &Liquid, dx: f64, cell: f64, h: f64, memory: Option<u64>) -> Result<Mesh> {
     if liq.dimension == 2 {
         bail!("the iso-surface is 3D only (this file has dimension 2)");
     }
-    Ok(iso_surface(
-        &liq.points,
-        None,
-        &IsoParams {
-            dx,
-            cell,
-            h,
-            level: 0.5,
-        },
-    )?)
+    let params = IsoParams {
+        dx,
+        cell,
+        h,
+        level: 0.5,
+    };
+    let cap = memory.or_else(sph_cli::available_memory).unwrap_or(1 << 40);
+    sph_cli::check_memory(
+        &format!("--cell {cell}: the iso-surface grid"),
+        iso_memory(&liq.points, &params, cap),
+        memory,
+    )?;
+    Ok(iso_surface(&liq.points, None, &params)?)
 }
 
 fn smooth(mesh: &mut Mesh, input: &Input, dx: f64) -> Result<()> {

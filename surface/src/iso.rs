@@ -275,6 +275,50 @@ pub fn iso_surface(liquid: &[Point3], gas: Option<&[Point3]>, params: &IsoParams
     Ok(march(&colour, &frame, params.level as f32))
 }
 
+/// Bytes [`iso_surface`] allocates for `liquid` (its node bricks, the per-thread bricks that
+/// are merged into them, and the sorted copies of the points), counted without allocating the
+/// grid. The count stops once it passes `cap`, so a grid far too fine costs at most `cap` /
+/// 128 bytes and a moment to refuse; the figure is then the bound of no overlap between the
+/// particles' bricks (clipped to the cloud's box). Assumes valid `params` (see
+/// [`iso_surface`]).
+pub fn iso_memory(liquid: &[Point3], params: &IsoParams, cap: u64) -> u64 {
+    const BRICK_BYTES: u64 = (BB * std::mem::size_of::<f32>() + 16) as u64;
+    let size = params.cell * params.dx * B as Real;
+    // Splatting touches the nodes within 2h of a particle: the bricks within `reach` bricks
+    // of a brick holding one.
+    let reach = (2.0 * params.h * params.dx / size).ceil().min(1e6) as i64;
+    let brick = |p: &Point3| p.map(|c| (c / size).floor() as i64);
+    let holding: std::collections::HashSet<[i64; 3]> = liquid.iter().map(brick).collect();
+    let fixed = 2 * liquid.len() as u64 * std::mem::size_of::<(u64, Point3)>() as u64;
+    let mut touched = std::collections::HashSet::new();
+    for b in &holding {
+        for i in -reach..=reach {
+            for j in -reach..=reach {
+                for k in -reach..=reach {
+                    touched.insert([b[0] + i, b[1] + j, b[2] + k]);
+                    let bytes = fixed + 2 * touched.len() as u64 * BRICK_BYTES;
+                    if bytes > cap {
+                        let side = (2 * reach + 1) as f64;
+                        let mut lo = [i64::MAX; 3];
+                        let mut hi = [i64::MIN; 3];
+                        for b in &holding {
+                            for a in 0..3 {
+                                lo[a] = lo[a].min(b[a]);
+                                hi[a] = hi[a].max(b[a]);
+                            }
+                        }
+                        let boxed: f64 = (0..3).map(|a| (hi[a] - lo[a]) as f64 + side).product();
+                        let bricks = (holding.len() as f64 * side.powi(3)).min(boxed);
+                        return bytes
+                            .max((2.0 * bricks * BRICK_BYTES as f64).min(u64::MAX as f64) as u64);
+                    }
+                }
+            }
+        }
+    }
+    fixed + 2 * touched.len() as u64 * BRICK_BYTES
+}
+
 /// Colour = liquid / max(liquid + gas, 1) per node (weights already carry dx³).
 fn normalize(mut num: Grid, gas: Option<&Grid>) -> Grid {
     let keys: Vec<(u64, u32)> = num.index.iter().map(|(&k, &i)| (k, i)).collect();

@@ -20,6 +20,15 @@ pub enum Phase {
     Id(u8),
 }
 
+impl std::fmt::Display for Phase {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Phase::Name(n) => f.write_str(n),
+            Phase::Id(id) => write!(f, "{id}"),
+        }
+    }
+}
+
 impl std::str::FromStr for Phase {
     type Err = std::convert::Infallible;
     fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
@@ -56,8 +65,10 @@ fn phase_id(reader: &Reader, phase: &Phase) -> Result<u8> {
     phase_index(&names, name).ok_or_else(|| Error::Input {
         path: reader.path().to_path_buf(),
         message: format!(
-            "unknown phase '{name}' (the file's phases are {names:?}; conventional names \
-             are {PHASE_NAMES:?}; or give a numeric id)"
+            "unknown phase '{name}' (the file's phases are {}; conventional names are {}; or \
+             give a numeric id)",
+            names.join(", "),
+            PHASE_NAMES.join(", ")
         ),
     })
 }
@@ -83,8 +94,8 @@ pub fn select_steps(path: impl AsRef<Path>, selection: Option<&StepSelection>) -
 
 /// Read the particles of `phase` in `step` of the H5Part file at `path`.
 ///
-/// Errors name the file and step: missing datasets, no particle of that phase, non-finite
-/// coordinates.
+/// A step without a particle of that phase gives no points. Errors name the file and step:
+/// missing datasets, non-finite coordinates.
 pub fn load_liquid(path: impl AsRef<Path>, step: u64, phase: &Phase) -> Result<Liquid> {
     let path = path.as_ref();
     let reader = Reader::open(path)?;
@@ -95,12 +106,6 @@ pub fn load_liquid(path: impl AsRef<Path>, step: u64, phase: &Phase) -> Result<L
         path: PathBuf::from(path),
         message,
     };
-    if mask.selected() == 0 {
-        return Err(input(format!(
-            "step {step}: no particles of phase {phase:?} (id {id}) among {}",
-            mask.as_slice().len()
-        )));
-    }
     let columns = Columns {
         velocity: true,
         particle_id: true,
@@ -112,8 +117,8 @@ pub fn load_liquid(path: impl AsRef<Path>, step: u64, phase: &Phase) -> Result<L
         .collect();
     if let Some(i) = points.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
         return Err(input(format!(
-            "step {step}: selected particle {i} has a non-finite position {:?}",
-            points[i]
+            "step {step}: selected particle {i} has a non-finite position ({}, {}, {})",
+            points[i][0], points[i][1], points[i][2]
         )));
     }
     let dx = reader.attr_opt("dx")?.and_then(|v| v.as_f64());

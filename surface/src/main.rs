@@ -1,11 +1,6 @@
 //! `sph-surface`: the command-line shell over the `sph_surface` library
 //! ([`sph_surface::cli`]).
 
-use clap::Parser;
-
-fn main() {
-    if let Err(e) = sph_surface::cli::run(sph_surface::cli::Cli::parse()) {
-        eprintln!("error: {e:#}");
-        std::process::exit(1);
-    }
+fn main() -> std::process::ExitCode {
+    sph_cli::main("sph-surface", sph_surface::cli::run)
 }

@@ -2,7 +2,6 @@
 
 use clap::Parser;
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 /// Run every validation case at full resolution and write the report and plots.
 #[derive(Parser)]
@@ -20,13 +19,8 @@ struct Cli {
     only: Vec<String>,
 }
 
-fn main() -> ExitCode {
-    let cli = Cli::parse();
-    match sph_validation::run_all(&cli.out, cli.quick, &cli.only) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("sph-validate: error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+fn main() -> std::process::ExitCode {
+    sph_cli::main("sph-validate", |cli: Cli| {
+        sph_validation::run_all(&cli.out, cli.quick, &cli.only)
+    })
 }

@@ -7,7 +7,6 @@ use std::path::PathBuf;
 use crate::{
     record, ComputedOverlays, DropletTable, FileOverlays, RecordParams, Slab, SurfaceKind,
 };
-use anyhow::Context;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use sph_h5part::{StepSelection, STEP_SELECTION_HELP};
@@ -38,15 +37,15 @@ pub struct RecordArgs {
     output: PathBuf,
     #[arg(long, help = STEP_SELECTION_HELP)]
     steps: Option<StepSelection>,
-    /// Record every K-th step of the selection.
-    #[arg(long, default_value_t = 1)]
+    /// Record every K-th step of the selection (K ≥ 1).
+    #[arg(long, default_value_t = 1, value_parser = sph_cli::positive::<usize>)]
     stride: usize,
-    /// Show one particle in K (chosen by particle id, the same in every step).
-    #[arg(long, default_value_t = 1)]
+    /// Show one particle in K (K ≥ 1, chosen by particle id, the same in every step).
+    #[arg(long, default_value_t = 1, value_parser = sph_cli::positive::<u64>)]
     decimate: u64,
-    /// Gas slab: axis (x, y or z), centre and full width in metres, e.g. `z:0.0:2e-5`.
-    #[arg(long)]
-    slab: Option<String>,
+    /// Gas slab: axis (x, y or z), centre and full width (> 0) in metres, e.g. `z:0.0:2e-5`.
+    #[arg(long, value_parser = parse_slab)]
+    slab: Option<Slab>,
     /// Leave out the gas slab.
     #[arg(long)]
     no_gas: bool,
@@ -57,19 +56,19 @@ pub struct RecordArgs {
     #[arg(long)]
     no_walls: bool,
     /// Upper end of the speed colour scale in m/s (default: the largest speed recorded).
-    #[arg(long)]
+    #[arg(long, value_parser = sph_cli::positive_finite)]
     speed_max: Option<f64>,
     /// Liquid surface per step (3D files): α-shape, iso-surface or none.
     #[arg(long, value_enum, default_value_t = SurfaceArg::Alpha)]
     surface: SurfaceArg,
     /// α of the α-shape in units of dx.
-    #[arg(long, default_value_t = 1.5)]
+    #[arg(long, default_value_t = 1.5, value_parser = sph_cli::positive_finite)]
     alpha: f64,
     /// Grid cell of the iso-surface in units of dx.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.5, value_parser = sph_cli::positive_finite)]
     cell: f64,
     /// Droplet link length in units of dx.
-    #[arg(long, default_value_t = 1.5)]
+    #[arg(long, default_value_t = 1.5, value_parser = sph_cli::positive_finite)]
     link: f64,
     /// Leave out the droplets and their series.
     #[arg(long)]
@@ -90,25 +89,22 @@ enum SurfaceArg {
     None,
 }
 
-fn parse_slab(text: &str) -> anyhow::Result<Slab> {
+fn parse_slab(text: &str) -> Result<Slab, String> {
     let parts: Vec<&str> = text.split(':').collect();
     let [axis, center, width] = parts[..] else {
-        anyhow::bail!("slab `{text}` is not AXIS:CENTER:WIDTH");
+        return Err(format!("`{text}` is not AXIS:CENTER:WIDTH"));
     };
     let axis = match axis {
         "x" => 0,
         "y" => 1,
         "z" => 2,
-        other => anyhow::bail!("slab axis `{other}` is not x, y or z"),
-    };
-    let number = |s: &str| {
-        s.parse::<f64>()
-            .with_context(|| format!("bad number `{s}` in slab"))
+        other => return Err(format!("axis `{other}` is not x, y or z")),
     };
     Ok(Slab {
         axis,
-        center: number(center)?,
-        half_width: 0.5 * number(width)?,
+        center: sph_cli::finite(center).map_err(|e| format!("centre `{center}`: {e}"))?,
+        half_width: 0.5
+            * sph_cli::positive_finite(width).map_err(|e| format!("width `{width}`: {e}"))?,
     })
 }
 
@@ -119,7 +115,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     params.steps = args.steps;
     params.stride = args.stride;
     params.selection.decimate = args.decimate;
-    params.selection.slab = args.slab.as_deref().map(parse_slab).transpose()?;
+    params.selection.slab = args.slab;
     params.gas_slice = !args.no_gas;
     params.liquid_particles = !args.no_liquid;
     params.walls = !args.no_walls;

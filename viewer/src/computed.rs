@@ -5,6 +5,7 @@
 use sph_analysis::{analyze_step, Params as DropletParams};
 use sph_h5part::schema::PHASE_LIQUID;
 use sph_h5part::{Reader, StepReader};
+use sph_surface::iso::iso_memory;
 use sph_surface::load::Phase;
 use sph_surface::{alpha_shape_3d, iso_surface, load_liquid, AlphaParams, IsoParams, Mesh};
 
@@ -40,7 +41,8 @@ impl Overlays for ComputedOverlays {
         }
         let liquid = load_liquid(reader.path(), step.index(), &Phase::Id(PHASE_LIQUID))
             .map_err(|e| e.to_string())?;
-        if liquid.dimension != 3 {
+        // A step without liquid has no surface: data, not an error.
+        if liquid.dimension != 3 || liquid.points.is_empty() {
             return Ok(None);
         }
         let dx = liquid
@@ -56,15 +58,22 @@ impl Overlays for ComputedOverlays {
                     blocks: 0,
                 },
             ),
-            SurfaceKind::Iso { cell } => iso_surface(
-                &liquid.points,
-                None,
-                &IsoParams {
+            SurfaceKind::Iso { cell } => {
+                let params = IsoParams {
                     dx,
                     cell,
                     ..IsoParams::default()
-                },
-            ),
+                };
+                let cap = sph_cli::available_memory().unwrap_or(1 << 40);
+                let needed = iso_memory(&liquid.points, &params, cap);
+                sph_cli::check_memory(
+                    &format!("--cell {cell}: the iso-surface grid"),
+                    needed,
+                    None,
+                )
+                .map_err(|e| e.to_string())?;
+                iso_surface(&liquid.points, None, &params)
+            }
         }
         .map_err(|e| e.to_string())?;
         let speeds = source_speeds(&mesh, liquid.velocity.as_ref());
@@ -96,8 +105,6 @@ impl Overlays for ComputedOverlays {
                     })
                     .collect(),
             )),
-            // A step without liquid has no droplets; that is data, not an error.
-            Err(sph_analysis::Error::NoSelectedParticles { .. }) => Ok(Some(Vec::new())),
             Err(e) => Err(e.to_string()),
         }
     }

@@ -97,9 +97,19 @@ pub fn read_step_particles(
             }));
         }
     }
-    let has_ids = step.has(ID);
     let slab_name = selection.slab.map(|s| POSITION[s.axis]);
     let decimate = selection.decimate.max(1);
+    // Decimation keeps the same particles in every step by their id; row numbers would pick
+    // other particles wherever rows move between steps.
+    if decimate > 1 && !step.has(ID) {
+        return Err(Error::Input(sph_h5part::Error::Usage {
+            path: reader.path().to_path_buf(),
+            message: format!(
+                "Step#{}: no dataset `{ID}`, by which --decimate {decimate} selects particles",
+                step.index()
+            ),
+        }));
+    }
     // One pass over the small columns builds the masks; no position column is held whole.
     let mut liquid_all = vec![false; n];
     let mut shown = vec![false; n];
@@ -107,10 +117,10 @@ pub fn read_step_particles(
     let mut layers: Vec<Kind> = Vec::new();
     step.for_each_chunk::<u8>(PHASE, CHUNK, |offset, phases| {
         let range = offset..offset + phases.len();
-        let ids = if has_ids {
+        let ids = if decimate > 1 {
             step.read_range::<u64>(ID, range.clone())?
         } else {
-            (range.start as u64..range.end as u64).collect()
+            Vec::new()
         };
         let slab_coord = match slab_name {
             Some(name) => Some(step.read_range::<f64>(name, range.clone())?),
@@ -118,7 +128,7 @@ pub fn read_step_particles(
         };
         for (k, &p) in phases.iter().enumerate() {
             let i = offset + k;
-            let kept = ids[k] % decimate == 0;
+            let kept = decimate == 1 || ids[k] % decimate == 0;
             let layer = if p == selection.liquid_phase {
                 liquid_all[i] = true;
                 kept.then_some(Kind::Liquid)

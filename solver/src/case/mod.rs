@@ -468,8 +468,9 @@ impl Case {
             return Err(self.invalid("physics.gravity_ramp_time", "must be ≥ 0"));
         }
         let t = &self.time;
-        if !(t.end_time > 0.0) {
-            return Err(self.invalid("time.end_time", "must be > 0"));
+        // The same rule as `sph-solve run --end-time` (an infinite end time never stops).
+        if !(t.end_time > 0.0 && t.end_time.is_finite()) {
+            return Err(self.invalid("time.end_time", "must be a finite number > 0"));
         }
         if !(t.output_interval > 0.0) {
             return Err(self.invalid("time.output_interval", "must be > 0"));

@@ -109,8 +109,6 @@ pub struct PieceWriter {
     node: Option<SimpleCommunicator>,
     /// Rank 0: the manifest and where it lives.
     manifest: Option<(PathBuf, Manifest)>,
-    /// The last written step, not yet confirmed complete in all pieces.
-    pending: Option<u64>,
 }
 
 /// Per-particle record sent to the node writer: pos, vel, acc (D each), mass, rho, p, phase, id.
@@ -187,7 +185,6 @@ impl PieceWriter {
             role,
             node,
             manifest,
-            pending: None,
         })
     }
 
@@ -250,19 +247,14 @@ impl PieceWriter {
             }
             (Role::Sender, None) => unreachable!("per-rank output makes every rank a writer"),
         }
-        // The previous step is complete everywhere once all ranks meet here; this step is
-        // confirmed at the next write (or at the end), so the ranks do not wait for the
-        // writers now.
-        self.confirm(world)?;
-        self.pending = Some(index);
-        Ok(())
+        // Confirmed at once, not at the next output: a run that dies before its next output
+        // can be restarted from this step.
+        self.confirm(world, index)
     }
 
-    /// Record the pending step in the manifest once every piece has it (a collective call).
-    fn confirm(&mut self, world: &SimpleCommunicator) -> Result<(), IoError> {
-        let Some(index) = self.pending.take() else {
-            return Ok(());
-        };
+    /// Record step `index` in the manifest once every piece has committed it (a collective
+    /// call: every rank arrives here only after its own writer's commit).
+    fn confirm(&mut self, world: &SimpleCommunicator, index: u64) -> Result<(), IoError> {
         let mut all = 0u64;
         world.all_reduce_into(&1u64, &mut all, mpi::collective::SystemOperation::sum());
         if let Some((path, m)) = &mut self.manifest {
@@ -273,12 +265,12 @@ impl PieceWriter {
         Ok(())
     }
 
-    /// Close the pieces and confirm the last step (a collective call).
-    pub fn finish(mut self, world: &SimpleCommunicator) -> Result<(), IoError> {
-        if let Role::Writer(w) = std::mem::replace(&mut self.role, Role::Sender) {
-            w.finish()?;
+    /// Close this rank's piece (every step in it is already confirmed).
+    pub fn finish(self) -> Result<(), IoError> {
+        match self.role {
+            Role::Writer(w) => Ok(w.finish()?),
+            Role::Sender => Ok(()),
         }
-        self.confirm(world)
     }
 }
 

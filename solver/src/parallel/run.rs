@@ -207,7 +207,7 @@ impl<const D: usize> StepOutput<D> for Pieces<'_> {
     }
 
     fn finish(self) -> Result<(), IoError> {
-        self.writer.finish(self.world)
+        self.writer.finish()
     }
 }
 
