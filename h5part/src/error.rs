@@ -67,12 +67,12 @@ pub enum Error {
     /// Inputs of a merge do not describe the same steps and datasets.
     #[error("merge: {path}: {message}")]
     Incompatible { path: PathBuf, message: String },
-    /// An HDF5 library call failed.
-    #[error("{path}: {context}: {source}")]
+    /// An HDF5 library call failed (`reason`: HDF5's message on one line, see [`hdf5_reason`]).
+    #[error("{path}: {context}: {reason}")]
     Hdf5 {
         path: PathBuf,
         context: String,
-        source: hdf5::Error,
+        reason: String,
     },
     /// A file-system operation (rename, remove) failed.
     #[error("{path}: {context}: {source}")]
@@ -96,7 +96,22 @@ impl<T> Hdf5Context<T> for hdf5::Result<T> {
         self.map_err(|source| Error::Hdf5 {
             path: path.to_path_buf(),
             context: context(),
-            source,
+            reason: hdf5_reason(&source),
         })
     }
+}
+
+/// HDF5's message for people, on one line: a failed system call's own text (`File too large`,
+/// `No space left on device`) instead of the driver's dump of addresses, descriptors and
+/// sizes around it.
+pub(crate) fn hdf5_reason(error: &hdf5::Error) -> String {
+    let text = error.to_string();
+    let text = match (text.find(", error message = '"), text.find(": time = ")) {
+        (Some(m), Some(t)) if t < m => {
+            let os = &text[m + ", error message = '".len()..];
+            format!("{}: {}", &text[..t], os.split('\'').next().unwrap_or(os))
+        }
+        _ => text,
+    };
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
 }

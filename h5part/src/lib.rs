@@ -71,7 +71,7 @@ pub(crate) fn open_error(path: &std::path::Path, error: hdf5::Error) -> Error {
     if is_hdf5 {
         Error::Open {
             path: path.to_path_buf(),
-            reason: error.to_string(),
+            reason: crate::error::hdf5_reason(&error),
         }
     } else {
         Error::NotHdf5 {

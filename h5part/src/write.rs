@@ -1,5 +1,17 @@
 //! Writing H5Part files: whole files renamed into place when complete, and series files that
 //! grow one complete step at a time.
+//!
+//! A full disk must not corrupt a series. HDF5 writes its metadata where it lies when it
+//! flushes: the root group and the superblock in place, new objects at the end of the file. A
+//! flush that runs out of space half-way leaves old metadata pointing at objects that were
+//! never written (a dangling `Step#N`, a superblock claiming more bytes than the file has), and
+//! the file no longer opens. So the space HDF5 will use is reserved before it is allocated
+//! ([`Writer::reserve`], `posix_fallocate` beyond the file's end): before a step's group, each
+//! dataset and each flush. A reservation that fails is the step's error, and nothing beyond the
+//! reserved space was ever allocated, so every later write, the clean-up of the step and the
+//! final flush of the file fall within space the file already has. Each step is flushed before
+//! it is linked under its final name and again after, so a crash (a killed process) at any
+//! point leaves the previous steps linked and the file valid.
 
 use std::cell::Cell;
 use std::path::{Path, PathBuf};
@@ -27,9 +39,15 @@ impl Default for WriterOptions {
     }
 }
 
+/// Room for the metadata of a step (group, attributes, dataset headers, chunk indexes, the
+/// root group's growth) beyond its data, reserved ahead of it.
+const METADATA_MARGIN: u64 = 64 << 10;
+
 /// An H5Part file being written. See [`Writer::create`] and [`Writer::open_series`].
 pub struct Writer {
     file: Option<hdf5::File>,
+    /// The same file, opened for [`Writer::reserve`] (the descriptor follows a rename).
+    space: std::fs::File,
     path: PathBuf,
     /// Where the file lives until it may appear under `path`.
     temp: Option<PathBuf>,
@@ -37,6 +55,18 @@ pub struct Writer {
     /// step (false, series files).
     whole_file: bool,
     options: WriterOptions,
+}
+
+/// A second descriptor of the file at `at` (reported as `path`), for reservations.
+fn open_for_space(at: &Path, path: &Path) -> Result<std::fs::File> {
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(at)
+        .map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            context: "open for writing".into(),
+            source,
+        })
 }
 
 fn temp_name(path: &Path) -> PathBuf {
@@ -62,8 +92,10 @@ impl Writer {
         let file = crate::file_options()
             .create(&temp)
             .at(path, || "create file".into())?;
+        let space = open_for_space(&temp, path)?;
         Ok(Writer {
             file: Some(file),
+            space,
             path: path.to_path_buf(),
             temp: Some(temp),
             whole_file,
@@ -84,6 +116,7 @@ impl Writer {
         let file = crate::file_options()
             .open_rw(path)
             .map_err(|e| crate::open_error(path, e))?;
+        let space = open_for_space(path, path)?;
         let names = file.member_names().at(path, || "list groups".into())?;
         for stale in names.iter().filter(|n| n.starts_with(PARTIAL_PREFIX)) {
             file.unlink(stale)
@@ -91,6 +124,7 @@ impl Writer {
         }
         Ok(Writer {
             file: Some(file),
+            space,
             path: path.to_path_buf(),
             temp: None,
             whole_file: false,
@@ -105,6 +139,29 @@ impl Writer {
     /// The path the file has (or will have) when complete.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// Make sure the file has `bytes` (plus [`METADATA_MARGIN`]) of disk space beyond what HDF5
+    /// has allocated, before HDF5 allocates them (see the module documentation). HDF5 trims
+    /// the file back to what it uses at each flush.
+    fn reserve(&self, bytes: u64, what: impl FnOnce() -> String) -> Result<()> {
+        let end = self.file().size().saturating_add(bytes + METADATA_MARGIN);
+        let len = libc::off_t::try_from(end).unwrap_or(libc::off_t::MAX);
+        // SAFETY: a plain system call on a descriptor this writer owns.
+        let rc =
+            unsafe { libc::posix_fallocate(std::os::fd::AsRawFd::as_raw_fd(&self.space), 0, len) };
+        if rc != 0 {
+            return Err(Error::Io {
+                path: self.path.clone(),
+                context: format!(
+                    "{}: cannot grow the file to {}",
+                    what(),
+                    sph_cli::human_bytes(end)
+                ),
+                source: std::io::Error::from_raw_os_error(rc),
+            });
+        }
+        Ok(())
     }
 
     /// Set a file attribute (replacing one of the same name).
@@ -144,6 +201,7 @@ impl Writer {
             });
         }
         let partial_name = format!("{PARTIAL_PREFIX}{final_name}");
+        self.reserve(0, || final_name.clone())?;
         if self.file().link_exists(&partial_name) {
             self.file()
                 .unlink(&partial_name)
@@ -239,6 +297,9 @@ impl StepWriter<'_> {
             });
         }
         let options = self.writer.options;
+        let bytes = (len as u64).saturating_mul(std::mem::size_of::<T>() as u64);
+        self.writer
+            .reserve(bytes, || format!("{}: `{name}`", self.final_name))?;
         let mut builder = self.group.new_dataset::<T>().shape(len);
         if len > 0 {
             builder = builder.chunk(options.chunk_len.clamp(1, len));
@@ -306,6 +367,13 @@ impl StepWriter<'_> {
                 });
             }
         }
+        // The step reaches the disk under its hidden name first, so its final name never
+        // points at anything unwritten.
+        self.writer.reserve(0, || self.final_name.clone())?;
+        self.writer
+            .file()
+            .flush()
+            .at(&path, || format!("{}: flush", self.final_name))?;
         self.writer
             .file()
             .relink(&self.partial_name, &self.final_name)
