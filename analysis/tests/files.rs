@@ -279,6 +279,7 @@ fn bad_input_gives_clear_errors() {
         &|st| {
             xyz(st);
             st.write("phase", &[1u8, 1, 1]).unwrap();
+            st.write("id", &[0u64, 1, 2]).unwrap();
         },
         false,
     );

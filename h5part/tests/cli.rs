@@ -83,3 +83,36 @@ fn bad_input_exits_nonzero_with_one_line_naming_the_file() {
     }
     assert!(!dir.path().join("o.h5part").exists());
 }
+
+#[test]
+fn a_closed_stdout_ends_inspect_quietly_and_a_zero_chunk_is_a_usage_error() {
+    use std::os::unix::process::ExitStatusExt;
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_file(&dir.path().join("run.h5part"), &[0, 1], 100, 4, 0);
+    // `h5part inspect FILE | head -0`: the reader is gone before the first line.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_h5part"))
+        .arg("inspect")
+        .arg(&path)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    // Ended by SIGPIPE (13) like `cat`, not a panic (exit 101).
+    assert_eq!(out.status.signal(), Some(13), "{:?}: {err}", out.status);
+    assert!(err.is_empty(), "{err}");
+    let merged = dir.path().join("merged.h5part");
+    let out = h5part(&[
+        "merge".as_ref(),
+        merged.as_os_str(),
+        path.as_os_str(),
+        "--chunk".as_ref(),
+        "0".as_ref(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("--chunk"), "{err}");
+    assert!(!merged.exists());
+}
