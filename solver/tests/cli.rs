@@ -182,3 +182,100 @@ fn bad_case_files_fail_with_the_key_named() {
     assert!(!missing.status.success());
     assert!(String::from_utf8_lossy(&missing.stderr).contains("/nonexistent/case.toml"));
 }
+
+#[test]
+fn run_overrides_follow_the_case_file_rules() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = write_case(dir.path(), CLI_BOX);
+    let out = dir.path().join("o");
+    for (flag, value) in [
+        ("--end-time", "nan"),
+        ("--end-time=-1", ""),
+        ("--end-time", "inf"),
+        ("--steps", "0"),
+    ] {
+        let mut args = vec![
+            "run",
+            case.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.push(flag);
+        if !value.is_empty() {
+            args.push(value);
+        }
+        let r = solve(&args);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{flag} {value}: {err}");
+        assert!(err.contains(flag.split('=').next().unwrap()), "{err}");
+        assert!(!out.exists(), "{flag} {value}: the run started");
+    }
+    // The same rule in the case file.
+    let inf = write_case(
+        dir.path(),
+        &edit(CLI_BOX, &[("end_time = 1.0", "end_time = inf")]),
+    );
+    let r = solve(&["run", inf.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("time.end_time") && err.contains("finite"),
+        "{err}"
+    );
+}
+
+/// SIGINT ends a run after the step it is taking, with a final output step and a message, exit
+/// 130; the run continues from that step.
+#[test]
+fn sigint_writes_a_final_step_that_a_restart_continues_from() {
+    use std::io::BufRead;
+    let dir = tempfile::tempdir().unwrap();
+    let case = write_case(dir.path(), CLI_BOX);
+    let out = dir.path().join("o");
+    let mut child = std::process::Command::new(common::BIN)
+        .args([
+            "run",
+            case.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(["--end-time", "1000"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufReader::new(child.stdout.take().unwrap()).lines();
+    // Interrupt after the second output (the run is then in its time loop).
+    for line in lines.by_ref() {
+        if line.unwrap().starts_with("output    2") {
+            break;
+        }
+    }
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let rest: Vec<String> = lines.map(Result::unwrap).collect();
+    let status = child.wait().unwrap();
+    let stopped = rest.last().cloned().unwrap_or_default();
+    assert_eq!(status.code(), Some(130), "{rest:?}");
+    assert!(stopped.starts_with("stopped by SIGINT"), "{rest:?}");
+    let series = out.join("cli-box.h5part");
+    let last = last_step(&series);
+    let index = last.trim_start_matches("Step#");
+    assert!(
+        stopped.contains(&format!("--from-step {index}")),
+        "{stopped} vs {last}"
+    );
+    let r = solve(&[
+        "run",
+        "--restart",
+        out.to_str().unwrap(),
+        "--from-step",
+        index,
+        "--steps",
+        "2",
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+}
