@@ -228,12 +228,6 @@ fn bad_input_fails_cleanly_without_output() {
         ),
         (
             vec![
-                "alpha", h, "--step", "0", "--alpha", "1.5", "--phase", "7", "-o", o,
-            ],
-            "no particles",
-        ),
-        (
-            vec![
                 "alpha", h, "--step", "0", "--alpha", "1.5", "--phase", "foam", "-o", o,
             ],
             "unknown phase",
@@ -302,4 +296,79 @@ fn alpha_repairs_the_solver_drops_zero_volume_cavity_and_exact_keeps_it() {
         components.push(line.to_string());
     }
     assert_eq!(components, ["components 2", "components 3"]);
+}
+
+#[test]
+fn a_grid_beyond_the_memory_is_refused_and_a_step_without_liquid_gives_an_empty_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let h5 = dir.path().join("gap.h5part");
+    // Lattice points of spacing 0.05 inside a ball of radius 0.2.
+    let ball: Vec<[f64; 3]> = (-4i32..=4)
+        .flat_map(|i| (-4i32..=4).flat_map(move |j| (-4i32..=4).map(move |k| [i, j, k])))
+        .filter(|v| v.iter().map(|c| c * c).sum::<i32>() < 16)
+        .map(|v| v.map(|c| f64::from(c) * 0.05))
+        .collect();
+    let mut w = sph_h5part::Writer::create(&h5, Default::default()).unwrap();
+    w.set_attr("dx", 0.05).unwrap();
+    for (index, liquid) in [(0u64, true), (1, false)] {
+        let mut st = w.begin_step(index, index as f64, index).unwrap();
+        let pick = |k: usize| -> Vec<f64> { ball.iter().map(|p| p[k]).collect() };
+        st.write("x", &pick(0)).unwrap();
+        st.write("y", &pick(1)).unwrap();
+        st.write("z", &pick(2)).unwrap();
+        st.write("phase", &vec![u8::from(liquid); ball.len()])
+            .unwrap();
+        st.commit().unwrap();
+    }
+    w.finish().unwrap();
+    let bin = env!("CARGO_BIN_EXE_sph-surface");
+    let started = std::time::Instant::now();
+    let out = std::process::Command::new(bin)
+        .arg("iso")
+        .arg(&h5)
+        .args(["--steps", "0", "--cell", "1e-4", "-o"])
+        .arg(dir.path().join("fine.ply"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--cell 0.0001") && err.contains("more than the available memory"),
+        "{err}"
+    );
+    assert!(
+        started.elapsed().as_secs() < 30,
+        "the estimate took {:?}",
+        started.elapsed()
+    );
+    let out = std::process::Command::new(bin)
+        .arg("iso")
+        .arg(&h5)
+        .args(["--steps", "0", "--memory", "64K", "-o"])
+        .arg(dir.path().join("small.ply"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("the --memory budget (64.0 KiB)"), "{err}");
+    assert!(!dir.path().join("small.ply").exists());
+    // The series goes on through the step without liquid: an empty mesh for it.
+    let out = std::process::Command::new(bin)
+        .arg("alpha")
+        .arg(&h5)
+        .args(["--alpha", "1.5", "-o"])
+        .arg(dir.path().join("a{step}.ply"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let empty = sph_surface::ply::read_ply(dir.path().join("a1.ply")).unwrap();
+    assert!(empty.vertices.is_empty() && empty.triangles.is_empty());
+    assert!(!sph_surface::ply::read_ply(dir.path().join("a0.ply"))
+        .unwrap()
+        .triangles
+        .is_empty());
 }
