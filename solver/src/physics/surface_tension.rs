@@ -22,6 +22,22 @@
 //!    elsewhere no force and no part in the curvature sums.
 //! 4. **Wetting**: a resolved particle with wall neighbours whose phase has a contact angle θ
 //!    gets n̂ = n̂_w cos θ + t̂ sin θ (n̂_w = −w_i/|w_i|, t̂ the projection of n̂ on the wall).
+//! 4a. **Mid-surface normals**: n̂_i ← unit(½ n̂_i + ½ Σ_j (−n̂_j) W_ij V_j / Σ_j W_ij V_j) over
+//!    the resolved neighbours of another phase (`mid_surface_normals`), before the wetting
+//!    correction of step 4 (which then acts on the averaged normal). A colour gradient sums
+//!    over the other phase's particles, so one phase's band normals trace the *other* phase's
+//!    row. Where the two rows deform oppositely (the gap between the phases breathing, no
+//!    interface displacement) the divergence of step 5 then has the wrong sign and the force
+//!    pushes the rows further apart: a divergence-free mode of wavelength ≈ 5 dx that the
+//!    pressure barely resists and only viscosity damps. Measured by the eigenvalues of the
+//!    force Jacobian ∂a/∂x of a flat lattice interface (ρ = σ = 1 both phases, h = 1.3 dx,
+//!    dx = 0.01): without this step the surface force alone has λ up to 3.6e4 s⁻² and the
+//!    whole force 3.8e3 s⁻² (growth 62 s⁻¹; ≈ 36 s⁻¹ from roundoff in the 1 × 2 capillary-wave
+//!    box at η = 0.002, where ν k² = 31 s⁻¹ does not hold it), and an imposed opposite
+//!    displacement a cos kx of the two rows gets the curvature +0.047 a k² (anti-restoring);
+//!    with it the whole force has no growing interface mode. The mean of both sides is the
+//!    normal of the surface between the rows: a common deformation keeps its curvature.
+//!    (docs/physics/surface-tension.md, step 4a.)
 //! 5. **Curvature** by the tensor divergence over the resolved band pairs (Bonet & Lok 1999):
 //!    κ_i = tr(M_i⁻¹ T_i), M_i = Σ_j V_j F_ij r_ij ⊗ r_ij,
 //!    T_i = Σ_j V_j F_ij (n̂_i − s_ij n̂_j) ⊗ r_ij; where M_i is nearly singular
@@ -233,18 +249,7 @@ impl<const D: usize> SurfaceTension<D> {
                 continue;
             }
             self.magnitude[i] = m;
-            let mut nh: Vector<D> = std::array::from_fn(|d| self.normal[i][d] / m);
-            let wm = norm(&self.wall_grad[i]);
-            if let (Some((c, s)), true) = (self.contact[ph], wm * h > NORMAL_THRESHOLD) {
-                let nw: Vector<D> = std::array::from_fn(|d| -self.wall_grad[i][d] / wm);
-                let along = dot(&nh, &nw);
-                let t: Vector<D> = std::array::from_fn(|d| nh[d] - along * nw[d]);
-                let tm = norm(&t);
-                if tm > 1e-9 {
-                    nh = std::array::from_fn(|d| c * nw[d] + s * t[d] / tm);
-                }
-            }
-            self.normal[i] = nh;
+            self.normal[i] = std::array::from_fn(|d| self.normal[i][d] / m);
         }
         exchange_normals(&mut self.normal);
         // A resolved normal is a unit vector and an unresolved one zero, so the flag of a halo
@@ -255,6 +260,28 @@ impl<const D: usize> SurfaceTension<D> {
             self.resolved[g] = self.normal[g] != [0.0; D];
         }
         self.interface.gather_band(pairs, &self.resolved);
+        self.mid_surface_normals(kernel, pairs, pos, phase, sigma, n_real);
+        for i in 0..n_real {
+            let ph = phase[i] as usize;
+            if !self.resolved[i] {
+                continue;
+            }
+            let wm = norm(&self.wall_grad[i]);
+            if let (Some((c, s)), true) = (self.contact[ph], wm * h > NORMAL_THRESHOLD) {
+                let nh = self.normal[i];
+                let nw: Vector<D> = std::array::from_fn(|d| -self.wall_grad[i][d] / wm);
+                let along = dot(&nh, &nw);
+                let t: Vector<D> = std::array::from_fn(|d| nh[d] - along * nw[d]);
+                let tm = norm(&t);
+                if tm > 1e-9 {
+                    self.normal[i] = std::array::from_fn(|d| c * nw[d] + s * t[d] / tm);
+                }
+            }
+        }
+        exchange_normals(&mut self.normal);
+        for (k, &src) in ghost_source.iter().enumerate() {
+            self.normal[n_real + k] = self.normal[src as usize];
+        }
         self.divergence(kernel, pairs, pos, phase, sigma);
         for i in 0..n_real {
             let (m, t) = (&self.moment[i], &self.normal_grad[i]);
@@ -414,6 +441,57 @@ impl<const D: usize> SurfaceTension<D> {
                 if a > 0.0 {
                     self.normal[i] = std::array::from_fn(|d| acc[i][d] / a * m);
                 }
+            }
+        }
+    }
+
+    /// Step 4a of the module doc: n̂_i ← unit(½ n̂_i + ½ Σ_j (−n̂_j) W_ij V_j / Σ_j W_ij V_j)
+    /// over the resolved neighbours j of another phase (owned particles; the sums read the unit
+    /// normals of step 3, ghosts included, and are complete before any normal is replaced).
+    fn mid_surface_normals<K: Kernel<D>>(
+        &mut self,
+        kernel: &K,
+        pairs: &PairList,
+        pos: &[Vector<D>],
+        phase: &[u8],
+        sigma: &[Real],
+        n_real: usize,
+    ) {
+        let n = pos.len();
+        let (acc, wsum) = (&mut self.filtered, &mut self.numerator);
+        acc.clear();
+        acc.resize(n, [0.0; D]);
+        wsum.clear();
+        wsum.resize(n, 0.0);
+        for &[i, j] in self.interface.band(pairs) {
+            let (i, j) = (i as usize, j as usize);
+            if phase[i] == phase[j] || !(self.resolved[i] && self.resolved[j]) {
+                continue;
+            }
+            let r: Vector<D> = std::array::from_fn(|d| pos[i][d] - pos[j][d]);
+            let w = kernel.w(norm(&r));
+            let wj = w / sigma[j];
+            for d in 0..D {
+                acc[i][d] -= wj * self.normal[j][d];
+            }
+            wsum[i] += wj;
+            if pairs.symmetric {
+                let wi = w / sigma[i];
+                for d in 0..D {
+                    acc[j][d] -= wi * self.normal[i][d];
+                }
+                wsum[j] += wi;
+            }
+        }
+        for i in 0..n_real {
+            if !(self.resolved[i] && wsum[i] > 0.0) {
+                continue;
+            }
+            let m: Vector<D> =
+                std::array::from_fn(|d| 0.5 * (self.normal[i][d] + acc[i][d] / wsum[i]));
+            let mm = norm(&m);
+            if mm > 0.0 {
+                self.normal[i] = std::array::from_fn(|d| m[d] / mm);
             }
         }
     }
