@@ -35,7 +35,8 @@
 //!    whole force 3.8e3 s⁻² (growth 62 s⁻¹; ≈ 36 s⁻¹ from roundoff in the 1 × 2 capillary-wave
 //!    box at η = 0.002, where ν k² = 31 s⁻¹ does not hold it), and an imposed opposite
 //!    displacement a cos kx of the two rows gets the curvature +0.047 a k² (anti-restoring);
-//!    with it the whole force has no growing interface mode. The mean of both sides is the
+//!    with it +0.007 a k², which the pressure holds: the whole force has no growing interface
+//!    mode, and the flat capillary-wave interface stays at roundoff. The mean of both sides is the
 //!    normal of the surface between the rows: a common deformation keeps its curvature.
 //!    (docs/physics/surface-tension.md, step 4a.)
 //! 5. **Curvature** by the tensor divergence over the resolved band pairs (Bonet & Lok 1999):
