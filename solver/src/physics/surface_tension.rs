@@ -22,7 +22,8 @@
 //!    elsewhere no force and no part in the curvature sums.
 //! 4. **Wetting**: a resolved particle with wall neighbours whose phase has a contact angle θ
 //!    gets n̂ = n̂_w cos θ + t̂ sin θ (n̂_w = −w_i/|w_i|, t̂ the projection of n̂ on the wall).
-//! 4a. **Mid-surface normals**: n̂_i ← unit(½ n̂_i + ½ Σ_j (−n̂_j) W_ij V_j / Σ_j W_ij V_j) over
+//!
+//!    **4a. Mid-surface normals**: n̂_i ← unit(½ n̂_i + ½ Σ_j (−n̂_j) W_ij V_j / Σ_j W_ij V_j) over
 //!    the resolved neighbours of another phase (`mid_surface_normals`), before the wetting
 //!    correction of step 4 (which then acts on the averaged normal). A colour gradient sums
 //!    over the other phase's particles, so one phase's band normals trace the *other* phase's
@@ -36,8 +37,8 @@
 //!    box at η = 0.002, where ν k² = 31 s⁻¹ does not hold it), and an imposed opposite
 //!    displacement a cos kx of the two rows gets the curvature +0.047 a k² (anti-restoring);
 //!    with it +0.007 a k², which the pressure holds: the whole force has no growing interface
-//!    mode, and the flat capillary-wave interface stays at roundoff. The mean of both sides is the
-//!    normal of the surface between the rows: a common deformation keeps its curvature.
+//!    mode, and the flat capillary-wave interface stays at roundoff. The mean of both sides is
+//!    the normal of the surface between the rows: a common deformation keeps its curvature.
 //!    (docs/physics/surface-tension.md, step 4a.)
 //! 5. **Curvature** by the tensor divergence over the resolved band pairs (Bonet & Lok 1999):
 //!    κ_i = tr(M_i⁻¹ T_i), M_i = Σ_j V_j F_ij r_ij ⊗ r_ij,
