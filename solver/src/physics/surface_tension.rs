@@ -23,23 +23,28 @@
 //! 4. **Wetting**: a resolved particle with wall neighbours whose phase has a contact angle θ
 //!    gets n̂ = n̂_w cos θ + t̂ sin θ (n̂_w = −w_i/|w_i|, t̂ the projection of n̂ on the wall).
 //!
-//!    **4a. Mid-surface normals**: n̂_i ← unit(½ n̂_i + ½ Σ_j (−n̂_j) W_ij V_j / Σ_j W_ij V_j) over
-//!    the resolved neighbours of another phase (`mid_surface_normals`), before the wetting
-//!    correction of step 4 (which then acts on the averaged normal). A colour gradient sums
-//!    over the other phase's particles, so one phase's band normals trace the *other* phase's
-//!    row. Where the two rows deform oppositely (the gap between the phases breathing, no
-//!    interface displacement) the divergence of step 5 then has the wrong sign and the force
-//!    pushes the rows further apart: a divergence-free mode of wavelength ≈ 5 dx that the
-//!    pressure barely resists and only viscosity damps. Measured by the eigenvalues of the
-//!    force Jacobian ∂a/∂x of a flat lattice interface (ρ = σ = 1 both phases, h = 1.3 dx,
-//!    dx = 0.01): without this step the surface force alone has λ up to 3.6e4 s⁻² and the
-//!    whole force 3.8e3 s⁻² (growth 62 s⁻¹; ≈ 36 s⁻¹ from roundoff in the 1 × 2 capillary-wave
-//!    box at η = 0.002, where ν k² = 31 s⁻¹ does not hold it), and an imposed opposite
-//!    displacement a cos kx of the two rows gets the curvature +0.047 a k² (anti-restoring);
-//!    with it +0.007 a k², which the pressure holds: the whole force has no growing interface
-//!    mode, and the flat capillary-wave interface stays at roundoff. The mean of both sides is
-//!    the normal of the surface between the rows: a common deformation keeps its curvature.
-//!    (docs/physics/surface-tension.md, step 4a.)
+//!    **4a. Mid-surface normals**: n̂_i ← unit((1 − w) n̂_i + w Σ_j (−n̂_j) W_ij V_j / Σ_j W_ij V_j)
+//!    over the resolved neighbours of another phase, w = [`MID_SURFACE_WEIGHT`]
+//!    (`mid_surface_normals`), before the wetting correction of step 4 (which then acts on the
+//!    averaged normal). A colour gradient sums over the other phase's particles, so one phase's
+//!    band normals trace the *other* phase's row, and the flipped normals of the other phase
+//!    trace this phase's own row. Where the two rows deform oppositely (the gap between the
+//!    phases breathing, no interface displacement) the divergence of step 5 taken of the first
+//!    alone has the wrong sign and the force pushes the rows further apart: a divergence-free
+//!    mode of wavelength ≈ 5 dx that the pressure barely resists and only viscosity damps.
+//!    Measured on a flat lattice interface (ρ = σ = 1 both phases, h = 1.3 dx, dx = 0.01):
+//!    without this step the force Jacobian ∂a/∂x of the surface force has eigenvalues up to
+//!    3.6e4 s⁻² and the whole force 3.8e3 s⁻² (growth 62 s⁻¹; ≈ 36 s⁻¹ from roundoff in the
+//!    1 × 2 capillary-wave box at η = 0.002, where ν k² = 31 s⁻¹ does not hold it), and an
+//!    imposed opposite displacement ±a cos kx of the two rows (λ = 5 dx) gets the curvature
+//!    −0.047 a k² cos kx (anti-restoring) where a common displacement gets +0.320 a k² cos kx.
+//!    The weighted mean of both sides' normals is the normal of the surface between the rows;
+//!    the other side's normals are kernel-filtered, so equal weights (w = ½) still leave
+//!    −0.007 a k², and w = 0.7 is the smallest tenth at which the opposite response is
+//!    restoring at λ = 5 and 10 dx (+0.009 and +0.039 a k²) while a common displacement keeps
+//!    its curvature (+0.252 at λ = 5 dx, +0.762 at 10 dx, against +0.320 and +0.775 without
+//!    the step). The whole force then has no growing interface mode and a flat capillary-wave
+//!    interface stays at roundoff. (docs/physics/surface-tension.md, step 4a.)
 //! 5. **Curvature** by the tensor divergence over the resolved band pairs (Bonet & Lok 1999):
 //!    κ_i = tr(M_i⁻¹ T_i), M_i = Σ_j V_j F_ij r_ij ⊗ r_ij,
 //!    T_i = Σ_j V_j F_ij (n̂_i − s_ij n̂_j) ⊗ r_ij; where M_i is nearly singular
@@ -60,6 +65,11 @@ use crate::particles::PhaseTable;
 
 /// |∇c| h below which an interface normal is not resolved.
 pub const NORMAL_THRESHOLD: Real = 0.05;
+
+/// Weight w of the other phase's flipped normals in the mid-surface normal of step 4a (module
+/// doc): the smallest tenth at which two interface rows displaced oppositely get a restoring
+/// curvature at every resolved wavelength.
+pub const MID_SURFACE_WEIGHT: Real = 0.7;
 
 /// A moment matrix A is inverted only where |det A| > this × (|tr A| / D)^D (steps 1 and 5);
 /// elsewhere (a rim particle with few, nearly collinear neighbours) the scalar forms are used.
@@ -447,7 +457,7 @@ impl<const D: usize> SurfaceTension<D> {
         }
     }
 
-    /// Step 4a of the module doc: n̂_i ← unit(½ n̂_i + ½ Σ_j (−n̂_j) W_ij V_j / Σ_j W_ij V_j)
+    /// Step 4a of the module doc: n̂_i ← unit((1 − w) n̂_i + w Σ_j (−n̂_j) W_ij V_j / Σ_j W_ij V_j)
     /// over the resolved neighbours j of another phase (owned particles; the sums read the unit
     /// normals of step 3, ghosts included, and are complete before any normal is replaced).
     fn mid_surface_normals<K: Kernel<D>>(
@@ -489,8 +499,9 @@ impl<const D: usize> SurfaceTension<D> {
             if !(self.resolved[i] && wsum[i] > 0.0) {
                 continue;
             }
+            let w = MID_SURFACE_WEIGHT;
             let m: Vector<D> =
-                std::array::from_fn(|d| 0.5 * (self.normal[i][d] + acc[i][d] / wsum[i]));
+                std::array::from_fn(|d| (1.0 - w) * self.normal[i][d] + w * acc[i][d] / wsum[i]);
             let mm = norm(&m);
             if mm > 0.0 {
                 self.normal[i] = std::array::from_fn(|d| m[d] / mm);
