@@ -2,8 +2,8 @@
 
 use super::cases::{conservation, dambreak, hydrostatic, poiseuille, switches, taylor_green};
 use super::multiphase::{
-    channel_inlet_outlet, contact_angle, oscillating_droplet, square_droplet, static_droplet,
-    two_phase_hydrostatic,
+    capillary_wave, channel_inlet_outlet, contact_angle, flat_interface, oscillating_droplet,
+    square_droplet, static_droplet, two_phase_hydrostatic,
 };
 use super::{plot, Measurement};
 use anyhow::Context;
@@ -91,6 +91,32 @@ fn entries(quick: bool) -> Vec<Entry> {
                     &sample("oscillating-droplet-ratio770-2d", dx(0.01, 0.02))?,
                     0.10,
                 )?)
+            }),
+        ),
+        (
+            "flat-interface-2d",
+            Box::new(move || {
+                let case = sample("flat-interface-2d", None)?;
+                let las: &[f64] = if quick {
+                    &[10.0]
+                } else {
+                    &[10.0, 100.0, 1e3, 1e4]
+                };
+                las.iter()
+                    .map(|&la| Ok(flat_interface(&case, la)?))
+                    .collect()
+            }),
+        ),
+        (
+            "capillary-wave-2d",
+            Box::new(move || {
+                // λ/dx = 50 and 100; CI size the coarser alone.
+                let sizes: &[f64] = if quick { &[0.02] } else { &[0.02, 0.01] };
+                let mut out = Vec::new();
+                for &dx in sizes {
+                    out.push(capillary_wave(&sample("capillary-wave-2d", Some(dx))?)?);
+                }
+                Ok(out)
             }),
         ),
         (

@@ -7,7 +7,8 @@ use sph_solver::driver::simulation_from_case;
 use sph_solver::kernel::Wendland;
 use sph_solver::testing::sample;
 use sph_validation::multiphase::{
-    channel_inlet_outlet, contact_angle, oscillating_droplet, square_droplet, static_droplet,
+    capillary_wave, channel_inlet_outlet, contact_angle, flat_interface, oscillating_droplet,
+    square_droplet, static_droplet, wave_rate,
 };
 use sph_validation::Measurement;
 
@@ -127,6 +128,53 @@ fn two_phase_hydrostatic_interface_and_walls() {
     sim.parts.pos[bottom][1] = -0.4 * case.dx;
     assert_eq!(wall_penetrations(&sim, lo, hi, 0.25 * case.dx), 1);
     assert_passed(&two_phase_hydrostatic(&case).unwrap());
+}
+
+/// The jittered flat interface at La = 10 at the sample's resolution (W/dx = 50, ~15 s):
+/// Ca ≤ 1e-4 from one to ten capillary times.
+#[test]
+fn flat_interface_stays_at_rest() {
+    let case = sample("flat-interface-2d", None).unwrap();
+    assert_passed(&flat_interface(&case, 10.0).unwrap());
+}
+
+/// The capillary wave at λ/dx = 50 (La = 800, a = 1 dx, ~15 s): its frequency within 3 % and
+/// its damping rate within 20 % of the viscous normal mode, over the first two periods and over
+/// the whole run (5 periods).
+#[test]
+fn capillary_wave_period_and_damping() {
+    let m = capillary_wave(&sample("capillary-wave-2d", Some(0.02)).unwrap()).unwrap();
+    println!("{}", m.summary());
+    assert!(m.passed(), "{}", m.summary());
+}
+
+/// The capillary wave's reference: the root of its dispersion relation against SciPy's `fsolve`
+/// of the same relation, and at low viscosity the boundary-layer limit β → k√(νω₀)/(2√2),
+/// ω → ω₀ (the vorticity layer of each half dissipating alone).
+#[test]
+fn capillary_wave_reference() {
+    let k = 2.0 * std::f64::consts::PI;
+    let w0 = (k.powi(3) / 2.0).sqrt();
+    for nu in [0.002, 0.005, 0.01, 0.03] {
+        let s = wave_rate(k, 1.0, 1.0, nu).unwrap();
+        let out = python(&format!(
+            "import numpy as np\nfrom scipy.optimize import fsolve\n\
+             k, nu = 2*np.pi, {nu}\nw0 = np.sqrt(k**3/2)\n\
+             def f(z):\n    n = z[0] + 1j*z[1]; q = np.sqrt(k*k + n/nu)\n    \
+             r = n*n*q + w0*w0*(q - k)\n    return [r.real, r.imag]\n\
+             z = fsolve(f, [-0.5, w0], xtol=1e-14)\nprint(z[0], z[1])\n"
+        ));
+        let v: Vec<f64> = out.split_whitespace().map(|x| x.parse().unwrap()).collect();
+        assert!(
+            (s.re - v[0]).abs() <= 1e-9 * s.abs() && (s.im - v[1]).abs() <= 1e-9 * s.abs(),
+            "ν {nu}: {s:?} against SciPy's {v:?}"
+        );
+    }
+    let nu = 1e-8;
+    let s = wave_rate(k, 1.0, 1.0, nu).unwrap();
+    let beta = k * (nu * w0).sqrt() / (2.0 * 2.0_f64.sqrt());
+    assert!((-s.re / beta - 1.0).abs() < 0.01, "{s:?}, limit β {beta}");
+    assert!((s.im / w0 - 1.0).abs() < 1e-3, "{s:?}, ω₀ {w0}");
 }
 
 /// The Bessel functions of complex argument of the oscillating droplet's reference (the linear

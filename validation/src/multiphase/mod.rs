@@ -1,6 +1,7 @@
 //! Validation cases of the multiphase physics: static droplet (Laplace jump, spurious
 //! currents), square droplet relaxing to a circle, oscillating droplet (the mode-2 period
-//! against the linear viscous mode), drop on a wall relaxing to its static contact angle, the
+//! against the linear viscous mode), a jittered flat interface that must stay at rest, a
+//! capillary wave against its viscous normal mode, drop on a wall relaxing to its static contact angle, the
 //! permeable channel (mass balance, outlet profile), and the two-phase hydrostatic tank at
 //! density ratio 770 (interface drift, wall penetration). The models: docs/physics/.
 
@@ -16,10 +17,14 @@ use std::time::Instant;
 
 use colour::ColourField;
 
+mod capillary_wave;
 mod colour;
+mod flat_interface;
 mod hydrostatic;
 pub mod normal_mode;
 mod oscillation;
+pub use capillary_wave::{capillary_wave, wave_rate};
+pub use flat_interface::flat_interface;
 pub use hydrostatic::{interface_height, two_phase_hydrostatic, wall_penetrations};
 pub use oscillation::{fit_damped_oscillation, mode_of, oscillating_droplet, DampedFit};
 

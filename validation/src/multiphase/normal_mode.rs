@@ -49,7 +49,7 @@ impl Complex {
         Complex { re, im }
     }
 
-    fn real(re: Real) -> Self {
+    pub fn real(re: Real) -> Self {
         Complex::new(re, 0.0)
     }
 
@@ -57,7 +57,7 @@ impl Complex {
         self.re.hypot(self.im)
     }
 
-    fn scale(self, k: Real) -> Self {
+    pub fn scale(self, k: Real) -> Self {
         Complex::new(k * self.re, k * self.im)
     }
 
@@ -67,7 +67,7 @@ impl Complex {
     }
 
     /// The principal root (Re ≥ 0).
-    fn sqrt(self) -> Self {
+    pub fn sqrt(self) -> Self {
         let r = self.abs();
         let re = (0.5 * (r + self.re)).max(0.0).sqrt();
         let im = (0.5 * (r - self.re)).max(0.0).sqrt();
