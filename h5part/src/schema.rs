@@ -132,15 +132,128 @@ pub const REAL_COLUMNS: [Column; 12] = [
 /// The integer columns of a step, written after the floating-point ones.
 pub const INTEGER_COLUMNS: [Column; 2] = [column::PHASE, column::ID];
 
-/// The step attribute listing `name=unit` for each floating-point column.
+/// The file attribute listing `name=unit` for each floating-point column, and `time=unit` for
+/// the steps' `TimeValue`.
 pub const UNITS_ATTR: &str = "units";
 
-/// The value of the [`UNITS_ATTR`] step attribute.
-pub fn units() -> Vec<String> {
-    REAL_COLUMNS
-        .iter()
-        .map(|c| format!("{}={}", c.name, c.unit))
-        .collect()
+/// The units a run's quantities are measured in: SI (the columns' units above), or the scales
+/// of a dimensionless case (lengths in drop diameters `D`, speeds in gas speeds `U`, …), from
+/// which the other columns' units follow.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum UnitSystem {
+    Si,
+    Scaled {
+        length: String,
+        velocity: String,
+        density: String,
+    },
+}
+
+impl UnitSystem {
+    /// The value of the [`UNITS_ATTR`] attribute of a `dimension`-D run.
+    pub fn attribute(&self, dimension: usize) -> Vec<String> {
+        let unit = |c: &Column| match self {
+            UnitSystem::Si => c.unit.to_string(),
+            UnitSystem::Scaled {
+                length: l,
+                velocity: v,
+                density: r,
+            } => match c.name {
+                X | Y | Z => l.clone(),
+                VX | VY | VZ => v.clone(),
+                AX | AY | AZ => format!("{v}^2/{l}"),
+                RHO => r.clone(),
+                P => format!("{r} {v}^2"),
+                _ => format!("{r} {l}^{dimension}"),
+            },
+        };
+        REAL_COLUMNS
+            .iter()
+            .map(|c| format!("{}={}", c.name, unit(c)))
+            .chain([format!("time={}", self.time())])
+            .collect()
+    }
+
+    /// The units of a file's [`UNITS_ATTR`] value; a file without one (or without `x`) is SI,
+    /// the columns' documented units.
+    pub fn from_attribute(entries: &[String]) -> UnitSystem {
+        let get = |name: &str| {
+            entries.iter().find_map(|e| {
+                e.split_once('=')
+                    .filter(|(n, _)| *n == name)
+                    .map(|(_, u)| u.to_string())
+            })
+        };
+        match (get(X), get(VX), get(RHO)) {
+            (Some(length), Some(velocity), Some(density)) if length != column::X.unit => {
+                UnitSystem::Scaled {
+                    length,
+                    velocity,
+                    density,
+                }
+            }
+            _ => UnitSystem::Si,
+        }
+    }
+
+    /// The unit of time: seconds, or length over velocity.
+    pub fn time(&self) -> String {
+        match self {
+            UnitSystem::Si => "s".into(),
+            UnitSystem::Scaled {
+                length, velocity, ..
+            } => format!("{length}/{velocity}"),
+        }
+    }
+
+    /// How to print lengths of about `typical` (in the file's unit): SI lengths in µm, mm or m,
+    /// whichever puts `typical` at 1 or more and below 1000; scaled lengths as they are.
+    pub fn length_scale(&self, typical: f64) -> DisplayUnit {
+        match self {
+            UnitSystem::Si => {
+                let [um, mm, m] = [(1e6, "µm"), (1e3, "mm"), (1.0, "m")];
+                let (factor, name) = if typical.abs() < 1e-3 {
+                    um
+                } else if typical.abs() < 1.0 {
+                    mm
+                } else {
+                    m
+                };
+                DisplayUnit::new(factor, name)
+            }
+            UnitSystem::Scaled { length, .. } => DisplayUnit::new(1.0, length),
+        }
+    }
+
+    /// How to print times of about `typical`: SI times in ms below 1 s, else s; scaled times
+    /// in their unit.
+    pub fn time_scale(&self, typical: f64) -> DisplayUnit {
+        match self {
+            UnitSystem::Si if typical.abs() < 1.0 => DisplayUnit::new(1e3, "ms"),
+            _ => DisplayUnit::new(1.0, &self.time()),
+        }
+    }
+}
+
+/// A unit values are printed in: value in the file's unit × `factor`, followed by `name`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DisplayUnit {
+    pub factor: f64,
+    pub name: String,
+}
+
+impl DisplayUnit {
+    fn new(factor: f64, name: &str) -> DisplayUnit {
+        DisplayUnit {
+            factor,
+            name: name.to_string(),
+        }
+    }
+
+    /// `value` (in the file's unit) with `decimals` decimals and the unit's name.
+    pub fn format(&self, value: f64, decimals: usize) -> String {
+        format!("{:.decimals$} {}", value * self.factor, self.name)
+    }
 }
 
 #[cfg(test)]
@@ -157,14 +270,49 @@ mod tests {
     }
 
     #[test]
-    fn columns_are_distinct_and_units_cover_the_real_ones() {
+    fn columns_are_distinct() {
         let mut names: Vec<&str> = REAL_COLUMNS.iter().map(|c| c.name).collect();
         names.extend(INTEGER_COLUMNS.iter().map(|c| c.name));
         let count = names.len();
         names.sort_unstable();
         names.dedup();
         assert_eq!(names.len(), count);
-        assert_eq!(units()[0], "x=m");
-        assert_eq!(units().len(), REAL_COLUMNS.len());
+    }
+
+    #[test]
+    fn unit_systems_survive_their_attribute() {
+        let si = UnitSystem::Si.attribute(3);
+        assert_eq!(si[0], "x=m");
+        assert_eq!(si.len(), REAL_COLUMNS.len() + 1);
+        assert_eq!(si.last().unwrap(), "time=s");
+        assert_eq!(UnitSystem::from_attribute(&si), UnitSystem::Si);
+        assert_eq!(UnitSystem::from_attribute(&[]), UnitSystem::Si);
+        let scaled = UnitSystem::Scaled {
+            length: "D".into(),
+            velocity: "U".into(),
+            density: "ρ_g".into(),
+        };
+        let attr = scaled.attribute(2);
+        assert!(attr.contains(&"p=ρ_g U^2".to_string()), "{attr:?}");
+        assert!(attr.contains(&"m=ρ_g D^2".to_string()), "{attr:?}");
+        assert!(attr.contains(&"time=D/U".to_string()), "{attr:?}");
+        assert_eq!(UnitSystem::from_attribute(&attr), scaled);
+    }
+
+    #[test]
+    fn lengths_and_times_print_in_a_fitting_unit() {
+        let si = UnitSystem::Si;
+        assert_eq!(si.length_scale(4.2e-5).format(4.2e-5, 1), "42.0 µm");
+        assert_eq!(si.length_scale(2e-3).format(2e-3, 2), "2.00 mm");
+        assert_eq!(si.length_scale(3.0).name, "m");
+        assert_eq!(si.time_scale(0.02).format(0.02, 1), "20.0 ms");
+        assert_eq!(si.time_scale(5.0).name, "s");
+        let scaled = UnitSystem::Scaled {
+            length: "D".into(),
+            velocity: "U".into(),
+            density: "ρ_g".into(),
+        };
+        assert_eq!(scaled.length_scale(0.98).format(0.98, 2), "0.98 D");
+        assert_eq!(scaled.time_scale(1.5).name, "D/U");
     }
 }

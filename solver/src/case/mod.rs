@@ -110,6 +110,18 @@ pub enum PairsChoice {
     ParticleCentred,
 }
 
+/// The `[units]` table of a dimensionless case: the names of its scales of length, velocity
+/// and density (e.g. the drop diameter `D`, the gas speed `U`, the gas density `ρ_g`). Without
+/// it a case is in SI units. The output files carry them ([`sph_h5part::schema::UnitSystem`]),
+/// so post-processors label lengths `0.98 D` rather than in metres.
+#[derive(Clone, Debug, Deserialize, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
+pub struct UnitsSpec {
+    pub length: String,
+    pub velocity: String,
+    pub density: String,
+}
+
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DomainSpec {
@@ -325,6 +337,7 @@ pub struct Case {
     #[serde(default)]
     pub parallel: parallel::ParallelSpec,
     pub forcing: Option<forcing::ForcingSpec>,
+    pub units: Option<UnitsSpec>,
     /// The file text (stored in every output file), and where it came from.
     #[serde(skip)]
     pub source_text: String,
@@ -333,6 +346,18 @@ pub struct Case {
 }
 
 impl Case {
+    /// The units the case's numbers are in.
+    pub fn unit_system(&self) -> sph_h5part::schema::UnitSystem {
+        match &self.units {
+            None => sph_h5part::schema::UnitSystem::Si,
+            Some(u) => sph_h5part::schema::UnitSystem::Scaled {
+                length: u.length.clone(),
+                velocity: u.velocity.clone(),
+                density: u.density.clone(),
+            },
+        }
+    }
+
     /// Read and check a case file.
     pub fn load(path: &Path) -> Result<Case, CaseError> {
         let text = std::fs::read_to_string(path).map_err(|source| CaseError::Read {

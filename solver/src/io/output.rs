@@ -34,6 +34,10 @@ pub fn open_series_at(path: &Path, case: &Case, phases: &PhaseTable) -> Result<W
     w.set_attr("dx", case.dx)?;
     w.set_attr("kernel", case.kernel.name())?;
     w.set_attr("h", case.h())?;
+    w.set_attr(
+        schema::UNITS_ATTR,
+        case.unit_system().attribute(case.dimension),
+    )?;
     let names: Vec<String> = phases.phases.iter().map(|p| p.name.clone()).collect();
     w.set_attr(schema::PHASE_NAMES_ATTR, names)?;
     let rho: Vec<Real> = phases.phases.iter().map(|p| p.rest_density).collect();
@@ -74,7 +78,6 @@ pub fn write_step<const D: usize>(
     }
     step.write(schema::PHASE, &parts.phase[..n])?;
     step.write(schema::ID, &parts.particle_id[..n])?;
-    step.set_attr(schema::UNITS_ATTR, schema::units())?;
     for (name, value) in extra {
         step.set_attr(name, value.clone())?;
     }
