@@ -196,6 +196,14 @@ impl UnitSystem {
         }
     }
 
+    /// The unit of speed: m/s, or the velocity scale.
+    pub fn speed(&self) -> &str {
+        match self {
+            UnitSystem::Si => column::VX.unit,
+            UnitSystem::Scaled { velocity, .. } => velocity,
+        }
+    }
+
     /// The unit of time: seconds, or length over velocity.
     pub fn time(&self) -> String {
         match self {
@@ -253,6 +261,19 @@ impl DisplayUnit {
     /// `value` (in the file's unit) with `decimals` decimals and the unit's name.
     pub fn format(&self, value: f64, decimals: usize) -> String {
         format!("{:.decimals$} {}", value * self.factor, self.name)
+    }
+
+    /// `value` with three significant digits, at most two decimals (`0.98 D`, `42.3 µm`).
+    pub fn format_short(&self, value: f64) -> String {
+        let v = (value * self.factor).abs();
+        let decimals = if v < 10.0 {
+            2
+        } else if v < 100.0 {
+            1
+        } else {
+            0
+        };
+        self.format(value, decimals)
     }
 }
 
@@ -312,7 +333,8 @@ mod tests {
             velocity: "U".into(),
             density: "ρ_g".into(),
         };
-        assert_eq!(scaled.length_scale(0.98).format(0.98, 2), "0.98 D");
+        assert_eq!(scaled.length_scale(0.98).format_short(0.9814), "0.98 D");
+        assert_eq!(si.length_scale(4.2e-5).format_short(4.234e-5), "42.3 µm");
         assert_eq!(scaled.time_scale(1.5).name, "D/U");
     }
 }

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use crate::{
-    record, ComputedOverlays, DropletTable, FileOverlays, RecordParams, Slab, SurfaceKind,
+    record, ComputedOverlays, DropletTable, FileOverlays, GasLayer, RecordParams, Slab, SurfaceKind,
 };
 use anyhow::Context;
 use clap::{Parser, Subcommand};
@@ -44,19 +44,29 @@ pub struct RecordArgs {
     /// Show one particle in K (chosen by particle id, the same in every step).
     #[arg(long, default_value_t = 1)]
     decimate: u64,
-    /// Gas slab: axis (x, y or z), centre and full width in metres, e.g. `z:0.0:2e-5`.
-    #[arg(long)]
+    /// The gas recorded: `AXIS:CENTER:WIDTH` (axis x, y or z, in the file's length unit, e.g.
+    /// `z:0.0:2e-5`) or `all`; default a slab 2 dx thick just behind the liquid as the default
+    /// camera sees it (2D: the whole plane, drawn behind it).
+    #[arg(long, conflicts_with = "no_gas")]
     slab: Option<String>,
-    /// Leave out the gas slab.
+    /// Leave out the gas.
     #[arg(long)]
     no_gas: bool,
+    /// Record the gas but hide it in the default view.
+    #[arg(long, conflicts_with = "no_gas")]
+    hide_gas: bool,
     /// Leave out the liquid particles.
     #[arg(long)]
     no_liquid: bool,
+    /// Show the liquid particles in the default view (hidden there when the liquid surface is
+    /// recorded).
+    #[arg(long, conflicts_with = "no_liquid")]
+    show_liquid_particles: bool,
     /// Leave out the walls.
     #[arg(long)]
     no_walls: bool,
-    /// Upper end of the speed colour scale in m/s (default: the largest speed recorded).
+    /// Upper end of the speed colour scale, in the file's unit of speed (default: the largest
+    /// speed recorded).
     #[arg(long)]
     speed_max: Option<f64>,
     /// Liquid surface per step (3D files): α-shape, iso-surface or none.
@@ -90,10 +100,13 @@ enum SurfaceArg {
     None,
 }
 
-fn parse_slab(text: &str) -> anyhow::Result<Slab> {
+fn parse_gas(text: &str) -> anyhow::Result<GasLayer> {
+    if text == "all" {
+        return Ok(GasLayer::All);
+    }
     let parts: Vec<&str> = text.split(':').collect();
     let [axis, center, width] = parts[..] else {
-        anyhow::bail!("slab `{text}` is not AXIS:CENTER:WIDTH");
+        anyhow::bail!("slab `{text}` is not AXIS:CENTER:WIDTH or `all`");
     };
     let axis = match axis {
         "x" => 0,
@@ -105,11 +118,11 @@ fn parse_slab(text: &str) -> anyhow::Result<Slab> {
         s.parse::<f64>()
             .with_context(|| format!("bad number `{s}` in slab"))
     };
-    Ok(Slab {
+    Ok(GasLayer::Slab(Slab {
         axis,
         center: number(center)?,
         half_width: 0.5 * number(width)?,
-    })
+    }))
 }
 
 /// Run one command of the command line.
@@ -119,9 +132,15 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     params.steps = args.steps;
     params.stride = args.stride;
     params.selection.decimate = args.decimate;
-    params.selection.slab = args.slab.as_deref().map(parse_slab).transpose()?;
-    params.gas_slice = !args.no_gas;
+    if let Some(slab) = &args.slab {
+        params.gas = parse_gas(slab)?;
+    }
+    if args.no_gas {
+        params.gas = GasLayer::None;
+    }
+    params.hide_gas = args.hide_gas;
     params.liquid_particles = !args.no_liquid;
+    params.show_liquid_particles = args.show_liquid_particles;
     params.walls = !args.no_walls;
     params.speed_max = args.speed_max;
     let bar = ProgressBar::new(0).with_style(

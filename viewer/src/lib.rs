@@ -11,6 +11,7 @@
 //! Entry point: [`record`] with [`RecordParams`]. Entity and timeline names are in [`entity`]
 //! and [`timeline`]; the `sph-view` command line is [`cli`].
 
+mod blueprint;
 pub mod cli;
 mod colormap;
 mod computed;
@@ -26,4 +27,6 @@ pub use error::{Error, Result};
 pub use files::{mesh_path, read_surface, DropletTable, FileOverlays};
 pub use overlay::{sauter_diameter, DropletMarker, NoOverlays, Overlays, SurfaceMesh};
 pub use particles::{read_step_particles, ParticleSelection, Slab, StepParticles};
-pub use record::{entity, record, timeline, RecordParams, RecordSummary};
+pub use record::{
+    entity, record, timeline, GasLayer, RecordParams, RecordSummary, BACKDROP_WIDTH_DX,
+};

@@ -6,9 +6,7 @@
 //! phase, so the mask is built here rather than by [`StepReader::phase_mask`], in the same one
 //! pass over `phase`.
 
-use sph_h5part::schema::{
-    ID, PHASE, PHASE_GAS, PHASE_LIQUID, PHASE_WALL, POSITION, VELOCITY, VX, VY, VZ,
-};
+use sph_h5part::schema::{ID, PHASE, PHASE_GAS, PHASE_LIQUID, PHASE_WALL, POSITION, VELOCITY};
 use sph_h5part::{Columns, ParticleSet, Reader, StepReader};
 
 use crate::error::{Error, Result};
@@ -184,24 +182,77 @@ pub fn read_step_particles(
     Ok(out)
 }
 
-/// The largest particle speed in `step`, streamed in chunks (for a colour scale that means the
-/// same in every step). Speeds are those of the layers: 0 without all of `vx vy vz`.
-pub fn max_speed(step: &StepReader) -> Result<f64> {
-    if !VELOCITY.iter().all(|n| step.has(n)) {
-        return Ok(0.0);
+/// What a recording's colour scale and camera need from one step, streamed in chunks: the
+/// largest liquid speed (0 without all of `vx vy vz`, as the layers' speeds) and the bounding
+/// box of the liquid (`None` without liquid). The colours are the liquid's, so the gas's
+/// speeds do not stretch their scale.
+pub struct StepExtent {
+    pub max_liquid_speed: f64,
+    pub liquid_bounds: Option<Bounds>,
+}
+
+/// An axis-aligned box, `min` and `max` corners.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
+impl Bounds {
+    /// The smallest box holding both.
+    pub fn union(self, other: Bounds) -> Bounds {
+        Bounds {
+            min: std::array::from_fn(|a| self.min[a].min(other.min[a])),
+            max: std::array::from_fn(|a| self.max[a].max(other.max[a])),
+        }
     }
+
+    fn include(&mut self, p: [f64; 3]) {
+        for a in 0..3 {
+            self.min[a] = self.min[a].min(p[a]);
+            self.max[a] = self.max[a].max(p[a]);
+        }
+    }
+}
+
+/// The [`StepExtent`] of `step`; `liquid_phase` is the `phase` value of the liquid.
+pub fn step_extent(step: &StepReader, liquid_phase: u8) -> Result<StepExtent> {
+    let with_velocity = VELOCITY.iter().all(|n| step.has(n));
     let mut max: f64 = 0.0;
-    step.for_each_chunk::<f64>(VX, CHUNK, |offset, vx| {
-        let range = offset..offset + vx.len();
-        let vy = step.read_range::<f64>(VY, range.clone())?;
-        let vz = step.read_range::<f64>(VZ, range)?;
-        for k in 0..vx.len() {
-            let s = (vx[k] * vx[k] + vy[k] * vy[k] + vz[k] * vz[k]).sqrt();
-            if s.is_finite() {
-                max = max.max(s);
+    let mut bounds: Option<Bounds> = None;
+    step.for_each_chunk::<u8>(PHASE, CHUNK, |offset, phases| {
+        if !phases.contains(&liquid_phase) {
+            return Ok(());
+        }
+        let range = offset..offset + phases.len();
+        let read = |names: [&str; 3]| -> sph_h5part::Result<[Vec<f64>; 3]> {
+            let [a, b, c] = names.map(|name| step.read_range::<f64>(name, range.clone()));
+            Ok([a?, b?, c?])
+        };
+        let [x, y, z] = read(POSITION)?;
+        let velocity = if with_velocity {
+            Some(read(VELOCITY)?)
+        } else {
+            None
+        };
+        for (k, _) in phases
+            .iter()
+            .enumerate()
+            .filter(|(_, &p)| p == liquid_phase)
+        {
+            let p = [x[k], y[k], z[k]];
+            bounds.get_or_insert(Bounds { min: p, max: p }).include(p);
+            if let Some([vx, vy, vz]) = &velocity {
+                let s = (vx[k] * vx[k] + vy[k] * vy[k] + vz[k] * vz[k]).sqrt();
+                if s.is_finite() {
+                    max = max.max(s);
+                }
             }
         }
         Ok(())
     })?;
-    Ok(max)
+    Ok(StepExtent {
+        max_liquid_speed: max,
+        liquid_bounds: bounds,
+    })
 }

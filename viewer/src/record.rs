@@ -4,12 +4,17 @@
 use std::path::{Path, PathBuf};
 
 use rerun::{Color, RecordingStream, RecordingStreamBuilder};
+use sph_h5part::schema::{DisplayUnit, UnitSystem, UNITS_ATTR};
 use sph_h5part::{Reader, StepSelection};
 
+use crate::blueprint::{self, Camera, Layout};
 use crate::colormap::ColorScale;
 use crate::error::{Error, Result};
 use crate::overlay::{sauter_diameter, DropletMarker, Overlays, SurfaceMesh};
-use crate::particles::{max_speed, read_step_particles, Layer, ParticleSelection};
+use crate::particles::{read_step_particles, step_extent, Bounds, Layer, ParticleSelection, Slab};
+
+/// The application id of the recordings (the viewer keeps one default layout per id).
+const APP: &str = "sph-atomization";
 
 /// Entity paths of a recording (other tools and tests rely on these names).
 pub mod entity {
@@ -21,6 +26,8 @@ pub mod entity {
     pub const STATS_DROPLETS: &str = "stats/droplets";
     pub const STATS_D32: &str = "stats/d32";
     pub const STATS_LIQUID_VOLUME: &str = "stats/liquid_volume";
+    /// The colour scale of the liquid, as text.
+    pub const LEGEND: &str = "legend";
 }
 
 /// Timeline names: `step` (the solver step, a sequence) and `time` (simulated seconds).
@@ -39,10 +46,18 @@ pub struct RecordParams {
     /// Record every `stride`-th step of the selection.
     pub stride: usize,
     pub liquid_particles: bool,
-    pub gas_slice: bool,
+    /// Which gas particles to record.
+    pub gas: GasLayer,
     pub walls: bool,
+    /// Which particles and how many (its `slab` is set from `gas`).
     pub selection: ParticleSelection,
-    /// Upper end of the speed colour scale (`None`: the largest speed over the recorded steps).
+    /// Show the liquid particles in the default view even when the liquid surface is recorded
+    /// (without a surface they are always shown).
+    pub show_liquid_particles: bool,
+    /// Hide the recorded gas in the default view.
+    pub hide_gas: bool,
+    /// Upper end of the speed colour scale (`None`: the largest liquid speed over the recorded
+    /// steps).
     pub speed_max: Option<f64>,
     /// Drawn particle radius in units of the file's `dx` attribute.
     pub radius_dx: f64,
@@ -57,14 +72,33 @@ impl RecordParams {
             steps: None,
             stride: 1,
             liquid_particles: true,
-            gas_slice: true,
+            gas: GasLayer::Behind,
             walls: true,
             selection: ParticleSelection::default(),
+            show_liquid_particles: false,
+            hide_gas: false,
             speed_max: None,
             radius_dx: 0.5,
         }
     }
 }
+
+/// The gas particles a recording holds. A whole 3D box of gas hides the liquid from every side,
+/// so by default only a thin layer behind it is recorded, as a backdrop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GasLayer {
+    None,
+    /// 3D: a slab [`BACKDROP_WIDTH_DX`] dx thick just behind the liquid (over all recorded
+    /// steps) as the default camera sees it; 2D: the whole plane, drawn one dx behind it.
+    Behind,
+    /// Every gas particle.
+    All,
+    /// The gas in this slab.
+    Slab(Slab),
+}
+
+/// Thickness of the default gas backdrop, in dx.
+pub const BACKDROP_WIDTH_DX: f64 = 2.0;
 
 /// What a recording holds.
 #[derive(Clone, Debug, PartialEq)]
@@ -110,7 +144,7 @@ pub fn record(
             .map_or_else(|| "the file".to_string(), |s| format!("--steps {s}"));
         return Err(params_error(format!("no steps in {wanted}")));
     }
-    if let Some(slab) = params.selection.slab {
+    if let GasLayer::Slab(slab) = params.gas {
         if slab.axis > 2 {
             return Err(params_error(format!(
                 "slab axis {} is not 0, 1 or 2",
@@ -127,15 +161,29 @@ pub fn record(
         .and_then(|v| v.as_u64())
         .unwrap_or(3);
     let cell_volume = dx.powi(dimension as i32);
-    let speed_scale = match params.speed_max {
-        Some(max) => ColorScale::new(0.0, max),
-        None => {
-            let mut max: f64 = 0.0;
-            for &s in &steps {
-                max = max.max(max_speed(&reader.step(s)?)?);
-            }
-            ColorScale::new(0.0, max)
-        }
+    let units = match reader.attr_opt(UNITS_ATTR)? {
+        Some(v) => UnitSystem::from_attribute(v.as_strs().unwrap_or_default()),
+        None => UnitSystem::Si,
+    };
+    // One streamed pass over the recorded steps: the colour scale means the same in every
+    // step, and the camera and gas backdrop fit the liquid of the whole run.
+    let mut max_speed: f64 = 0.0;
+    let mut liquid: Option<Bounds> = None;
+    for &s in &steps {
+        let extent = step_extent(&reader.step(s)?, params.selection.liquid_phase)?;
+        max_speed = max_speed.max(extent.max_liquid_speed);
+        liquid = match (liquid, extent.liquid_bounds) {
+            (Some(a), Some(b)) => Some(a.union(b)),
+            (a, b) => a.or(b),
+        };
+    }
+    let speed_scale = ColorScale::new(0.0, params.speed_max.unwrap_or(max_speed));
+    let view = ViewGeometry::new(liquid, dimension, dx);
+    let mut selection = params.selection.clone();
+    selection.slab = match params.gas {
+        GasLayer::Slab(slab) => Some(slab),
+        GasLayer::Behind => view.backdrop,
+        GasLayer::None | GasLayer::All => None,
     };
     let radius = (params.radius_dx * dx) as f32;
 
@@ -149,7 +197,15 @@ pub fn record(
         std::process::id()
     ));
     let out = params.output.as_path();
-    let rec = RecordingStreamBuilder::new("sph-atomization")
+    if let Some(path) = rerun::forced_sink_path() {
+        return Err(recording_error(
+            out,
+            format!("_RERUN_TEST_FORCE_SAVE={path} redirects every rerun recording; unset it"),
+        ));
+    }
+    let rec = RecordingStreamBuilder::new(APP)
+        // A file was asked for: written whatever the SDK's `RERUN` variable says.
+        .enabled(true)
         .save(&temp)
         .map_err(|e| recording_error(out, e))?;
     let result = record_steps(
@@ -159,12 +215,41 @@ pub fn record(
         &steps,
         overlays,
         on_step,
+        &selection,
         StepStyle {
+            units: &units,
             speed_scale,
             radius,
             cell_volume,
+            gas_offset: view.gas_offset,
         },
-    );
+    )
+    .and_then(|recorded| {
+        let units_note = Legend {
+            units: &units,
+            speed_scale,
+            with_surface: recorded.surfaces,
+        };
+        rec.log_static(entity::LEGEND, &units_note.document())
+            .map_err(|e| recording_error(out, e))?;
+        let mut hidden = Vec::new();
+        if recorded.surfaces && !params.show_liquid_particles {
+            hidden.push(entity::LIQUID_PARTICLES);
+        }
+        if params.hide_gas {
+            hidden.push(entity::GAS_SLICE);
+        }
+        blueprint::send(
+            &rec,
+            APP,
+            &Layout {
+                camera: view.camera,
+                hidden,
+            },
+        )
+        .map_err(|e| recording_error(out, e))?;
+        Ok(recorded.droplet_counts)
+    });
     let flushed = rec.flush_blocking().map_err(|e| recording_error(out, e));
     drop(rec);
     match result.and_then(|counts| flushed.map(|()| counts)) {
@@ -187,12 +272,116 @@ pub fn record(
 }
 
 #[derive(Clone, Copy)]
-struct StepStyle {
+struct StepStyle<'a> {
+    units: &'a UnitSystem,
     speed_scale: ColorScale,
     radius: f32,
     cell_volume: f64,
+    /// Added to the gas particles' positions (a 2D run's gas drawn behind its plane).
+    gas_offset: [f32; 3],
 }
 
+/// The default camera and gas backdrop, from the liquid's bounding box over the recording.
+struct ViewGeometry {
+    camera: Camera,
+    backdrop: Option<Slab>,
+    gas_offset: [f32; 3],
+}
+
+impl ViewGeometry {
+    fn new(liquid: Option<Bounds>, dimension: u64, dx: f64) -> ViewGeometry {
+        let b = liquid.unwrap_or(Bounds {
+            min: [0.0; 3],
+            max: [0.0; 3],
+        });
+        let center: [f64; 3] = std::array::from_fn(|a| 0.5 * (b.min[a] + b.max[a]));
+        // Half the diagonal, and a few dx more, so the whole liquid and some air are in view.
+        let radius = 0.5
+            * (0..3)
+                .map(|a| (b.max[a] - b.min[a]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+            + 3.0 * dx;
+        // 3D: from the −y side, a little from upstream and above, the flow (x) to the right and
+        // z up; 2D: onto the x–y plane from +z.
+        let (direction, eye_up) = if dimension == 3 {
+            ([-0.35, -1.0, 0.45], [0.0, 0.0, 1.0])
+        } else {
+            ([0.0, 0.0, 1.0], [0.0, 1.0, 0.0])
+        };
+        let norm = direction.iter().map(|d: &f64| d * d).sum::<f64>().sqrt();
+        let distance = 1.9 * radius;
+        let position: [f64; 3] =
+            std::array::from_fn(|a| center[a] + direction[a] / norm * distance);
+        let f32s = |v: [f64; 3]| v.map(|c| c as f32);
+        let (backdrop, gas_offset) = if dimension == 3 {
+            let half_width = 0.5 * BACKDROP_WIDTH_DX * dx;
+            let backdrop = liquid.map(|b| Slab {
+                axis: 1,
+                center: b.max[1] + dx + half_width,
+                half_width,
+            });
+            (backdrop, [0.0; 3])
+        } else {
+            (None, [0.0, 0.0, -dx as f32])
+        };
+        ViewGeometry {
+            camera: Camera {
+                position: f32s(position),
+                look_target: f32s(center),
+                eye_up,
+            },
+            backdrop,
+            gas_offset,
+        }
+    }
+}
+
+/// The text beside the 3D view: what the colours mean, in the file's units.
+struct Legend<'a> {
+    units: &'a UnitSystem,
+    speed_scale: ColorScale,
+    with_surface: bool,
+}
+
+impl Legend<'_> {
+    fn document(&self) -> rerun::TextDocument {
+        let speed = |v: f64| format!("{v:.3} {}", self.units.speed());
+        let s = self.speed_scale;
+        let liquid = if self.with_surface {
+            "Liquid surface (and liquid particles)"
+        } else {
+            "Liquid particles"
+        };
+        let text = format!(
+            "**{liquid}: speed**, viridis\n\n\
+             - dark purple: {}\n\
+             - blue: {}\n\
+             - teal: {}\n\
+             - green: {}\n\
+             - yellow: ≥ {}\n\n\
+             Gas: pale grey-blue backdrop. Walls: light grey. Droplets: orange markers at their \
+             centres, labelled with their equivalent diameter. Positions in {}, time in {}.",
+            speed(s.min),
+            speed(s.min + 0.25 * (s.max - s.min)),
+            speed(s.min + 0.5 * (s.max - s.min)),
+            speed(s.min + 0.75 * (s.max - s.min)),
+            speed(s.max),
+            self.units.length_scale(1.0).name,
+            self.units.time(),
+        );
+        rerun::TextDocument::from_markdown(text)
+    }
+}
+
+/// What [`record_steps`] recorded beyond the particles.
+struct Recorded {
+    droplet_counts: Vec<(u64, usize)>,
+    /// Whether any step had a liquid surface.
+    surfaces: bool,
+}
+
+#[allow(clippy::too_many_arguments)]
 fn record_steps(
     rec: &RecordingStream,
     reader: &Reader,
@@ -200,11 +389,29 @@ fn record_steps(
     steps: &[u64],
     overlays: &mut dyn Overlays,
     on_step: &mut dyn FnMut(usize, usize),
-    style: StepStyle,
-) -> Result<Vec<(u64, usize)>> {
+    selection: &ParticleSelection,
+    style: StepStyle<'_>,
+) -> Result<Recorded> {
     let out = params.output.as_path();
     let log_err = |e: rerun::RecordingStreamError| recording_error(out, e);
     let mut droplet_counts = Vec::new();
+    let mut surfaces = false;
+    // Droplet sizes in one unit over the whole recording, chosen at the first droplets.
+    let mut diameter_unit: Option<DisplayUnit> = None;
+    let units = style.units;
+    let dimension = reader
+        .attr_opt("dimension")?
+        .and_then(|v| v.as_u64())
+        .unwrap_or(3);
+    name_series(
+        rec,
+        entity::STATS_LIQUID_VOLUME,
+        format!(
+            "liquid volume [{}^{dimension}]",
+            units.length_scale(1.0).name
+        ),
+    )
+    .map_err(log_err)?;
     for (done, &index) in steps.iter().enumerate() {
         let step = reader.step(index)?;
         let time = step.time()?;
@@ -212,30 +419,25 @@ fn record_steps(
         rec.set_time_sequence(timeline::STEP, solver_step as i64);
         rec.set_duration_secs(timeline::TIME, time);
         let with_walls = params.walls && done == 0;
-        let particles = read_step_particles(
-            reader,
-            &step,
-            &params.selection,
-            with_walls,
-            style.cell_volume,
-        )?;
+        let particles =
+            read_step_particles(reader, &step, selection, with_walls, style.cell_volume)?;
         if with_walls {
-            let grey = Color::from_rgb(150, 150, 150);
-            let walls = rerun::Points3D::new(particles.walls.positions.iter().copied())
-                .with_radii(std::iter::repeat_n(
-                    style.radius,
-                    particles.walls.positions.len(),
-                ))
-                .with_colors(std::iter::repeat_n(grey, particles.walls.positions.len()));
+            // Faint context: light grey and smaller than the fluid particles.
+            let walls = plain_points(&particles.walls, WALL_COLOR, 0.6 * style.radius, [0.0; 3]);
             rec.log_static(entity::WALLS, &walls).map_err(log_err)?;
         }
         if params.liquid_particles {
             rec.log(entity::LIQUID_PARTICLES, &points(&particles.liquid, &style))
                 .map_err(log_err)?;
         }
-        if params.gas_slice {
-            rec.log(entity::GAS_SLICE, &points(&particles.gas_slice, &style))
-                .map_err(log_err)?;
+        if params.gas != GasLayer::None {
+            let gas = plain_points(
+                &particles.gas_slice,
+                GAS_COLOR,
+                style.radius,
+                style.gas_offset,
+            );
+            rec.log(entity::GAS_SLICE, &gas).map_err(log_err)?;
         }
         rec.log(
             entity::STATS_LIQUID_VOLUME,
@@ -256,6 +458,7 @@ fn record_steps(
             .surface(reader, &step)
             .map_err(overlay_err("surface"))?
         {
+            surfaces = true;
             rec.log(entity::LIQUID_SURFACE, &surface(&mesh, &style))
                 .map_err(log_err)?;
         }
@@ -264,8 +467,24 @@ fn record_steps(
             .map_err(overlay_err("droplets"))?
         {
             let detached = droplets.iter().filter(|d| !d.touches_wall).count();
-            rec.log(entity::DROPLETS, &droplet_points(&droplets))
-                .map_err(log_err)?;
+            let unit = match &diameter_unit {
+                Some(unit) => unit.clone(),
+                None => {
+                    let typical = droplets.iter().map(|d| d.diameter).fold(0.0, f64::max);
+                    let unit = units.length_scale(typical);
+                    name_series(rec, entity::STATS_D32, format!("D32 [{}]", unit.name))
+                        .map_err(log_err)?;
+                    name_series(rec, entity::STATS_DROPLETS, "detached droplets".into())
+                        .map_err(log_err)?;
+                    diameter_unit = Some(unit.clone());
+                    unit
+                }
+            };
+            rec.log(
+                entity::DROPLETS,
+                &droplet_points(&droplets, &unit, style.radius),
+            )
+            .map_err(log_err)?;
             rec.log(
                 entity::STATS_DROPLETS,
                 &rerun::Scalars::single(detached as f64),
@@ -279,7 +498,39 @@ fn record_steps(
         }
         on_step(done + 1, steps.len());
     }
-    Ok(droplet_counts)
+    Ok(Recorded {
+        droplet_counts,
+        surfaces,
+    })
+}
+
+const GAS_COLOR: [u8; 3] = [196, 202, 212];
+const DROPLET_COLOR: [u8; 3] = [240, 120, 40];
+const WALL_COLOR: [u8; 3] = [222, 222, 222];
+
+/// Points of one colour (context layers, which are not what the colour scale is about).
+fn plain_points(layer: &Layer, rgb: [u8; 3], radius: f32, offset: [f32; 3]) -> rerun::Points3D {
+    let n = layer.positions.len();
+    rerun::Points3D::new(
+        layer
+            .positions
+            .iter()
+            .map(|p| std::array::from_fn::<f32, 3, _>(|a| p[a] + offset[a])),
+    )
+    .with_radii(std::iter::repeat_n(radius, n))
+    .with_colors(std::iter::repeat_n(
+        Color::from_rgb(rgb[0], rgb[1], rgb[2]),
+        n,
+    ))
+}
+
+/// Name a time series (its legend entry, with the unit).
+fn name_series(
+    rec: &RecordingStream,
+    entity: &str,
+    name: String,
+) -> rerun::RecordingStreamResult<()> {
+    rec.log_static(entity, &rerun::SeriesLines::new().with_names([name]))
 }
 
 fn points(layer: &Layer, style: &StepStyle) -> rerun::Points3D {
@@ -307,22 +558,24 @@ fn surface(mesh: &SurfaceMesh, style: &StepStyle) -> rerun::Mesh3D {
     m
 }
 
-fn droplet_points(droplets: &[DropletMarker]) -> rerun::Points3D {
-    let d_max = droplets.iter().map(|d| d.diameter).fold(0.0, f64::max);
-    let scale = ColorScale::new(0.0, d_max);
+/// Droplets as markers at their centres (a sphere of the equivalent diameter would hide the
+/// surface it stands for), in one colour apart from the speed scale, labelled with the
+/// diameter in `unit`.
+fn droplet_points(droplets: &[DropletMarker], unit: &DisplayUnit, radius: f32) -> rerun::Points3D {
+    let [r, g, b] = DROPLET_COLOR;
     rerun::Points3D::new(
         droplets
             .iter()
             .map(|d| [d.center[0] as f32, d.center[1] as f32, d.center[2] as f32]),
     )
-    .with_radii(droplets.iter().map(|d| (0.5 * d.diameter) as f32))
-    .with_colors(droplets.iter().map(|d| {
-        let [r, g, b, a] = scale.color(d.diameter);
-        Color::from_unmultiplied_rgba(r, g, b, a)
-    }))
+    .with_radii(std::iter::repeat_n(radius, droplets.len()))
+    .with_colors(std::iter::repeat_n(
+        Color::from_rgb(r, g, b),
+        droplets.len(),
+    ))
     .with_labels(
         droplets
             .iter()
-            .map(|d| format!("#{} d={:.1} µm", d.droplet_id, d.diameter * 1e6)),
+            .map(|d| format!("#{} d = {}", d.droplet_id, unit.format_short(d.diameter))),
     )
 }
