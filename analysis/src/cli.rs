@@ -10,7 +10,7 @@ use crate::{write_statistics, Dim, Params, StatsFilter};
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use sph_h5part::schema::{PHASE_LIQUID, PHASE_WALL};
+use sph_h5part::schema::{UnitSystem, PHASE_LIQUID, PHASE_WALL};
 use sph_h5part::{StepSelection, STEP_SELECTION_HELP};
 use std::path::PathBuf;
 
@@ -123,6 +123,11 @@ enum Command {
         /// Write the CSVs only.
         #[arg(long)]
         no_plots: bool,
+        /// The H5Part series the tables come from: its `units` attribute decides the plots'
+        /// units (a dimensionless case's own, e.g. `D`); without it they are SI (µm, mm or m
+        /// as the diameters fit, ms or s).
+        #[arg(long)]
+        units_from: Option<PathBuf>,
     },
     /// Link droplets of consecutive steps by shared particle ids: events, trajectories.
     Track {
@@ -254,6 +259,7 @@ pub fn run(cli: Cli) -> Result<()> {
             log_bins,
             output_dir,
             no_plots,
+            units_from,
         } => {
             let steps_filter = match &steps {
                 None => None,
@@ -281,7 +287,11 @@ pub fn run(cli: Cli) -> Result<()> {
             let stats = commands::stats(&inputs, &filter, bins, log_bins)?;
             println!("{stats}");
             if let Some(dir) = output_dir {
-                for p in write_statistics(&stats, &dir, !no_plots)? {
+                let units = match &units_from {
+                    Some(series) => sph_h5part::Reader::open(series)?.unit_system()?,
+                    None => UnitSystem::Si,
+                };
+                for p in write_statistics(&stats, &dir, !no_plots, &units)? {
                     println!("wrote {}", p.display());
                 }
             }

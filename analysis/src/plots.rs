@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
+use sph_h5part::schema::{DisplayUnit, UnitSystem};
+
 use crate::math::Real;
 use crate::stats::Statistics;
 
@@ -52,12 +54,32 @@ fn atomic_png(
     }
 }
 
-fn micrometres(v: &Real) -> String {
-    format!("{:.1}", v * 1e6)
+/// The unit the diameters of `stats` print in: the unit system's fit for the largest one.
+fn diameter_unit(stats: &Statistics, units: &UnitSystem) -> DisplayUnit {
+    let largest = stats.cumulative.last().map_or(0.0, |c| c.0);
+    units.length_scale(largest)
+}
+
+/// Tick labels of values in `unit`, with as many decimals as the axis' span needs.
+fn ticks(unit: &DisplayUnit, span: Real) -> impl Fn(&Real) -> String + '_ {
+    let shown = (span * unit.factor).abs();
+    let decimals = if shown >= 100.0 {
+        0
+    } else if shown >= 10.0 {
+        1
+    } else {
+        2
+    };
+    move |v: &Real| format!("{:.decimals$}", v * unit.factor)
 }
 
 /// Number- and volume-weighted size histogram (bars: number fraction; line: volume fraction).
-pub fn plot_histogram(stats: &Statistics, path: &Path) -> Result<(), PlotError> {
+pub fn plot_histogram(
+    stats: &Statistics,
+    units: &UnitSystem,
+    path: &Path,
+) -> Result<(), PlotError> {
+    let unit = diameter_unit(stats, units);
     let h = &stats.histogram;
     let lo = h.edges[0];
     let hi = *h.edges.last().expect("bins have edges");
@@ -81,9 +103,9 @@ pub fn plot_histogram(stats: &Statistics, path: &Path) -> Result<(), PlotError> 
             .map_err(|e| e.to_string())?;
         chart
             .configure_mesh()
-            .x_desc("equivalent diameter [µm]")
+            .x_desc(format!("equivalent diameter [{}]", unit.name))
             .y_desc("fraction")
-            .x_label_formatter(&micrometres)
+            .x_label_formatter(&ticks(&unit, hi - lo))
             .draw()
             .map_err(|e| e.to_string())?;
         chart
@@ -117,7 +139,12 @@ pub fn plot_histogram(stats: &Statistics, path: &Path) -> Result<(), PlotError> 
 }
 
 /// Cumulative volume fraction over diameter, with Dv10, Dv50 and Dv90 marked.
-pub fn plot_cumulative_volume(stats: &Statistics, path: &Path) -> Result<(), PlotError> {
+pub fn plot_cumulative_volume(
+    stats: &Statistics,
+    units: &UnitSystem,
+    path: &Path,
+) -> Result<(), PlotError> {
+    let unit = diameter_unit(stats, units);
     let (lo, hi) = match (stats.cumulative.first(), stats.cumulative.last()) {
         (Some(a), Some(b)) if b.0 > a.0 => (a.0, b.0),
         (Some(a), _) => (a.0 * 0.9, a.0 * 1.1 + 1e-12),
@@ -141,9 +168,9 @@ pub fn plot_cumulative_volume(stats: &Statistics, path: &Path) -> Result<(), Plo
             .map_err(|e| e.to_string())?;
         chart
             .configure_mesh()
-            .x_desc("equivalent diameter [µm]")
+            .x_desc(format!("equivalent diameter [{}]", unit.name))
             .y_desc("cumulative volume fraction")
-            .x_label_formatter(&micrometres)
+            .x_label_formatter(&ticks(&unit, hi - lo))
             .draw()
             .map_err(|e| e.to_string())?;
         let mut pts = vec![(lo, 0.0)];
@@ -166,7 +193,7 @@ pub fn plot_cumulative_volume(stats: &Statistics, path: &Path) -> Result<(), Plo
                     .draw_series([
                         Circle::new((value, q), 5, RED.filled()).into_dyn(),
                         Text::new(
-                            format!("{name} = {:.1} µm", value * 1e6),
+                            format!("{name} = {}", unit.format_short(value)),
                             (label_x(value), q + 0.04),
                             ("sans-serif", 18),
                         )
@@ -180,7 +207,11 @@ pub fn plot_cumulative_volume(stats: &Statistics, path: &Path) -> Result<(), Plo
 }
 
 /// Droplet count (after the filter) over simulated time.
-pub fn plot_count_over_time(stats: &Statistics, path: &Path) -> Result<(), PlotError> {
+pub fn plot_count_over_time(
+    stats: &Statistics,
+    units: &UnitSystem,
+    path: &Path,
+) -> Result<(), PlotError> {
     let series: Vec<(Real, Real)> = stats
         .over_time
         .iter()
@@ -189,6 +220,7 @@ pub fn plot_count_over_time(stats: &Statistics, path: &Path) -> Result<(), PlotE
     let t0 = series.first().map_or(0.0, |p| p.0);
     let t1 = series.last().map_or(1.0, |p| p.0).max(t0 + 1e-12);
     let top = series.iter().fold(1.0f64, |a, p| a.max(p.1)) * 1.1;
+    let unit = units.time_scale(t1);
     atomic_png(path, |root| {
         let mut chart = ChartBuilder::on(root)
             .caption("Droplet count over time", ("sans-serif", 26))
@@ -199,9 +231,9 @@ pub fn plot_count_over_time(stats: &Statistics, path: &Path) -> Result<(), PlotE
             .map_err(|e| e.to_string())?;
         chart
             .configure_mesh()
-            .x_desc("time [ms]")
+            .x_desc(format!("time [{}]", unit.name))
             .y_desc("droplets")
-            .x_label_formatter(&|t| format!("{:.3}", t * 1e3))
+            .x_label_formatter(&ticks(&unit, t1 - t0))
             .draw()
             .map_err(|e| e.to_string())?;
         chart

@@ -3,6 +3,8 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use sph_h5part::schema::UnitSystem;
+
 use crate::plots::{plot_count_over_time, plot_cumulative_volume, plot_histogram, PlotError};
 use crate::stats::Statistics;
 
@@ -72,11 +74,13 @@ pub fn statistics_csv(stats: &Statistics) -> (String, String, String) {
     (summary, hist, over)
 }
 
-/// Writes the CSVs and, if `plots`, the PNGs into `dir` (created if absent). Returns the paths.
+/// Writes the CSVs and, if `plots`, the PNGs into `dir` (created if absent), their axes in
+/// `units` (the CSVs keep the table's). Returns the paths.
 pub fn write_statistics(
     stats: &Statistics,
     dir: &Path,
     plots: bool,
+    units: &UnitSystem,
 ) -> Result<Vec<PathBuf>, ReportError> {
     std::fs::create_dir_all(dir).map_err(|source| ReportError::Io {
         path: dir.to_path_buf(),
@@ -95,13 +99,13 @@ pub fn write_statistics(
     }
     if plots {
         let p = dir.join(HISTOGRAM_PNG);
-        plot_histogram(stats, &p)?;
+        plot_histogram(stats, units, &p)?;
         written.push(p);
         let p = dir.join(CUMULATIVE_PNG);
-        plot_cumulative_volume(stats, &p)?;
+        plot_cumulative_volume(stats, units, &p)?;
         written.push(p);
         let p = dir.join(OVER_TIME_PNG);
-        plot_count_over_time(stats, &p)?;
+        plot_count_over_time(stats, units, &p)?;
         written.push(p);
     }
     Ok(written)

@@ -117,7 +117,7 @@ fn report_writes_tables_and_plots() {
     let s = statistics(&records, &StatsFilter::default(), &bins);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("stats");
-    let written = write_statistics(&s, &out, true).unwrap();
+    let written = write_statistics(&s, &out, true, &sph_h5part::schema::UnitSystem::Si).unwrap();
     assert_eq!(written.len(), 6);
     for p in &written {
         let bytes = std::fs::read(p).unwrap();

@@ -88,6 +88,15 @@ impl Reader {
         optional(self.attr(name))
     }
 
+    /// The units of the file's quantities ([`crate::schema::UNITS_ATTR`]); a file without the
+    /// attribute is SI.
+    pub fn unit_system(&self) -> Result<crate::schema::UnitSystem> {
+        Ok(match self.attr_opt(crate::schema::UNITS_ATTR)? {
+            Some(v) => crate::schema::UnitSystem::from_attribute(v.as_strs().unwrap_or_default()),
+            None => crate::schema::UnitSystem::Si,
+        })
+    }
+
     /// Every file attribute, in name order.
     pub fn attrs(&self) -> Result<Vec<(String, AttrValue)>> {
         read_attrs(&self.path, &self.file, "file")

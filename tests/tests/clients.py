@@ -3,6 +3,10 @@
     clients.py h5part FILE      h5py: steps (numeric order), step attributes, datasets, phases
     clients.py ply FILE...      trimesh: vertices, faces, watertight, winding, volume, and each body's
     clients.py csv FILE         the csv module: the header and the rows of each step
+    clients.py picture PNG R,G,B
+                                Pillow: the picture's size and spread of brightness, the box of
+                                the 3D view (the pixels of its background colour R,G,B) and the
+                                share of that box in the colours of the speed scale
 
 The script reports; the test decides. It fails only when a client cannot read a file.
 """
@@ -85,6 +89,46 @@ def table(path):
     return {"header": header, "steps": steps}
 
 
+def picture(path, background):
+    import colorsys
+
+    import numpy as np
+    from PIL import Image
+
+    rgb = np.asarray(Image.open(path).convert("RGB")).astype(int)
+    bg = np.array([int(c) for c in background.split(",")])
+    is_bg = np.abs(rgb - bg).max(axis=2) <= 2
+    # Rows and columns with a run of background, not a stray antialiased pixel elsewhere.
+    xs = np.nonzero(is_bg.sum(axis=0) >= 10)[0]
+    ys = np.nonzero(is_bg.sum(axis=1) >= 10)[0]
+    out = {
+        "width": int(rgb.shape[1]),
+        "height": int(rgb.shape[0]),
+        "brightness_std": float(rgb.mean(axis=2).std()),
+        "view_box": None,
+        "scale_share": 0.0,
+    }
+    if len(xs) == 0:
+        return out
+    x0, x1, y0, y1 = int(xs.min()), int(xs.max()), int(ys.min()), int(ys.max())
+    view = rgb[y0 : y1 + 1, x0 : x1 + 1].reshape(-1, 3)
+    near_bg = np.abs(view - bg).max(axis=1) <= 12
+    view = view / 255.0
+    # Viridis runs from purple (hue 285°) through blue, teal and green to yellow (55°), and it
+    # is saturated; the greys of the gas, walls and background are not, the orange droplet
+    # markers (25°) lie outside that arc.
+    hi, lo = view.max(axis=1), view.min(axis=1)
+    chroma = hi - lo
+    saturation = np.where(hi > 0, chroma / np.maximum(hi, 1e-9), 0.0)
+    hue = np.array([colorsys.rgb_to_hsv(*p)[0] * 360 for p in view[chroma > 0.05]])
+    in_arc = np.zeros(len(view), dtype=bool)
+    in_arc[chroma > 0.05] = (hue >= 45) & (hue <= 300)
+    scale = (saturation > 0.3) & (hi > 0.12) & in_arc & ~near_bg
+    out["view_box"] = [x0, y0, x1, y1]
+    out["scale_share"] = float(scale.mean())
+    return out
+
+
 def main():
     kind, args = sys.argv[1], sys.argv[2:]
     if kind == "h5part":
@@ -93,6 +137,8 @@ def main():
         result = ply(args)
     elif kind == "csv":
         result = table(args[0])
+    elif kind == "picture":
+        result = picture(args[0], args[1])
     else:
         sys.exit(f"clients.py: unknown kind {kind!r}")
     json.dump(result, sys.stdout)

@@ -2,7 +2,8 @@
 //! `mpirun --oversubscribe -n 2` → H5Part (read by h5py) → `sph-surface alpha` PLY per step
 //! (read by trimesh) → `sph-analysis droplets` CSV (read by Python's csv module) and
 //! `sph-analysis stats` → `sph-view record --meshes --droplets` `.rrd` (decoded with rerun's own
-//! `re_log_encoding` decoder, and `rerun rrd verify` of the rerun-sdk wheel).
+//! `re_log_encoding` decoder, and `rerun rrd verify` of the rerun-sdk wheel) → its default view
+//! rendered by the rerun viewer itself (`scripts/screenshot`, read back with Pillow).
 //!
 //! The case (tests/data/crossflow-tiny-3d.toml) has two drops of different size in a gas
 //! stream, so each step has two droplets; the recording must carry exactly the droplet table's
@@ -19,7 +20,7 @@ use re_chunk::Chunk;
 use re_log_encoding::Decoder;
 use re_log_types::LogMsg;
 use serde_json::Value;
-use sph_tests::{binary, mpirun, python, rerun_cli, run};
+use sph_tests::{binary, mpirun, python, rerun_cli, run, workspace_root};
 
 const CASE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/crossflow-tiny-3d.toml");
 const CLIENTS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/clients.py");
@@ -28,6 +29,12 @@ const NAME: &str = "crossflow-tiny-3d";
 const STEPS: u64 = 5;
 const DX: f64 = 0.1;
 const LIMIT: Duration = Duration::from_secs(120);
+/// The 3D view's background in the recording's layout (`BACKGROUND` in viewer/src/blueprint.rs),
+/// which tells the picture's client where the view is.
+const VIEW_BACKGROUND: &str = "22,28,38";
+/// The least share of the 3D view the liquid's colours must cover in the default view's
+/// picture (the tiny case's two drops cover 0.XX of it).
+const LIQUID_SHARE: f64 = 0.05;
 
 fn client(kind: &str, args: &[&Path]) -> Value {
     let out = run(
@@ -199,6 +206,8 @@ fn run_pipeline(dir: &Path) -> Outputs {
         Command::new(binary("sph-analysis"))
             .arg("stats")
             .arg(&csv)
+            .arg("--units-from")
+            .arg(&series)
             .arg("--output-dir")
             .arg(&stats),
         LIMIT,
@@ -215,7 +224,9 @@ fn run_pipeline(dir: &Path) -> Outputs {
             .arg("--droplets")
             .arg(&csv)
             .arg("--output")
-            .arg(&rrd),
+            .arg(&rrd)
+            // The SDK's own switch: asked for a file, sph-view writes it regardless.
+            .env("RERUN", "off"),
         LIMIT,
     );
     Outputs {
@@ -514,5 +525,37 @@ fn tiny_crossflow_case_through_the_whole_chain() {
             .arg(&outputs.rrd)
             .env("XDG_CONFIG_HOME", config.path()),
         LIMIT,
+    );
+
+    // The default view as a person opening the file sees it, rendered by the rerun viewer.
+    let png = dir.path().join("view.png");
+    run(
+        "scripts/screenshot",
+        Command::new(workspace_root().join("scripts/screenshot"))
+            .arg(&outputs.rrd)
+            .arg(&png)
+            .args(["--size", "1200x750"])
+            .env("XDG_CONFIG_HOME", config.path()),
+        LIMIT,
+    );
+    let picture = client("picture", &[&png, Path::new(VIEW_BACKGROUND)]);
+    assert_eq!(
+        (picture["width"].as_u64(), picture["height"].as_u64()),
+        (Some(1200), Some(750)),
+        "{picture}"
+    );
+    assert!(
+        picture["brightness_std"].as_f64().unwrap() > 10.0,
+        "the picture is flat: {picture}"
+    );
+    let [x0, y0, x1, y1] = [0, 1, 2, 3].map(|k| picture["view_box"][k].as_u64().unwrap_or(0));
+    assert!(
+        (x1 - x0) * (y1 - y0) > 1200 * 750 / 5,
+        "no 3D view of the layout's background in the picture: {picture}"
+    );
+    let share = picture["scale_share"].as_f64().unwrap();
+    assert!(
+        share >= LIQUID_SHARE,
+        "the liquid covers {share:.3} of the 3D view, less than {LIQUID_SHARE}: {picture}"
     );
 }

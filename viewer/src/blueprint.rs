@@ -10,12 +10,13 @@
 //! viewer's "reset blueprint" comes back to it).
 
 use rerun::blueprint::components::{
-    ContainerKind, IncludedContent, PlayState, QueryExpression, RootContainer, ViewClass,
+    BackgroundKind, ContainerKind, IncludedContent, PlayState, QueryExpression, RootContainer,
+    ViewClass,
 };
 use rerun::external::re_log_types::{BlueprintActivationCommand, LogMsg, RecordingId};
 use rerun::external::re_sdk_types::blueprint::archetypes::{
-    ContainerBlueprint, EntityBehavior, EyeControls3D, TimePanelBlueprint, ViewBlueprint,
-    ViewContents, ViewportBlueprint,
+    Background, ContainerBlueprint, EntityBehavior, EyeControls3D, TimePanelBlueprint,
+    ViewBlueprint, ViewContents, ViewportBlueprint,
 };
 use rerun::{EntityPath, RecordingStream, RecordingStreamBuilder, RecordingStreamResult};
 
@@ -36,6 +37,10 @@ pub struct Layout {
     /// Entities of the 3D view hidden by default (the viewer's eye icon turns them on).
     pub hidden: Vec<&'static str>,
 }
+
+/// The 3D view's background: a dark blue-grey that neither the recording's colours nor the
+/// viewer's own (neutral) greys come near, so a picture shows where the view is.
+pub const BACKGROUND: [u8; 3] = [22, 28, 38];
 
 /// Views and containers are addressed by a random id, as the SDK does.
 fn new_id() -> uuid::Uuid {
@@ -88,6 +93,12 @@ pub fn send(
             .with_position(c.position)
             .with_look_target(c.look_target)
             .with_eye_up(c.eye_up),
+    )?;
+    // A neutral dark background: the viewer's default gradient tints towards the colours of
+    // the speed scale.
+    bp.log(
+        format!("{spatial}/Background"),
+        &Background::new(BackgroundKind::SolidColor).with_color(BACKGROUND),
     )?;
     for e in &layout.hidden {
         bp.log(

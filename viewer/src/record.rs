@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use rerun::{Color, RecordingStream, RecordingStreamBuilder};
-use sph_h5part::schema::{DisplayUnit, UnitSystem, UNITS_ATTR};
+use sph_h5part::schema::{DisplayUnit, UnitSystem};
 use sph_h5part::{Reader, StepSelection};
 
 use crate::blueprint::{self, Camera, Layout};
@@ -161,10 +161,7 @@ pub fn record(
         .and_then(|v| v.as_u64())
         .unwrap_or(3);
     let cell_volume = dx.powi(dimension as i32);
-    let units = match reader.attr_opt(UNITS_ATTR)? {
-        Some(v) => UnitSystem::from_attribute(v.as_strs().unwrap_or_default()),
-        None => UnitSystem::Si,
-    };
+    let units = reader.unit_system()?;
     // One streamed pass over the recorded steps: the colour scale means the same in every
     // step, and the camera and gas backdrop fit the liquid of the whole run.
     let mut max_speed: f64 = 0.0;
@@ -218,6 +215,7 @@ pub fn record(
         &selection,
         StepStyle {
             units: &units,
+            dimension,
             speed_scale,
             radius,
             cell_volume,
@@ -274,6 +272,7 @@ pub fn record(
 #[derive(Clone, Copy)]
 struct StepStyle<'a> {
     units: &'a UnitSystem,
+    dimension: u64,
     speed_scale: ColorScale,
     radius: f32,
     cell_volume: f64,
@@ -399,10 +398,7 @@ fn record_steps(
     // Droplet sizes in one unit over the whole recording, chosen at the first droplets.
     let mut diameter_unit: Option<DisplayUnit> = None;
     let units = style.units;
-    let dimension = reader
-        .attr_opt("dimension")?
-        .and_then(|v| v.as_u64())
-        .unwrap_or(3);
+    let dimension = style.dimension;
     name_series(
         rec,
         entity::STATS_LIQUID_VOLUME,
