@@ -263,10 +263,13 @@ impl DisplayUnit {
         format!("{:.decimals$} {}", value * self.factor, self.name)
     }
 
-    /// `value` with three significant digits, at most two decimals (`0.98 D`, `42.3 µm`).
+    /// `value` short: two decimals below 10 (two significant digits below 1), one below 100,
+    /// none above (`0.98 D`, `0.050 D`, `42.3 µm`).
     pub fn format_short(&self, value: f64) -> String {
         let v = (value * self.factor).abs();
-        let decimals = if v < 10.0 {
+        let decimals = if v > 0.0 && v < 1.0 {
+            (1.0 - v.log10().floor()).clamp(2.0, 9.0) as usize
+        } else if v < 10.0 {
             2
         } else if v < 100.0 {
             1
@@ -334,6 +337,7 @@ mod tests {
             density: "ρ_g".into(),
         };
         assert_eq!(scaled.length_scale(0.98).format_short(0.9814), "0.98 D");
+        assert_eq!(scaled.length_scale(0.05).format_short(0.0501), "0.050 D");
         assert_eq!(si.length_scale(4.2e-5).format_short(4.234e-5), "42.3 µm");
         assert_eq!(scaled.time_scale(1.5).name, "D/U");
     }

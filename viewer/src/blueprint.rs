@@ -10,13 +10,13 @@
 //! viewer's "reset blueprint" comes back to it).
 
 use rerun::blueprint::components::{
-    BackgroundKind, ContainerKind, IncludedContent, PlayState, QueryExpression, RootContainer,
-    ViewClass,
+    BackgroundKind, ContainerKind, IncludedContent, PanelState, PlayState, QueryExpression,
+    RootContainer, ViewClass,
 };
 use rerun::external::re_log_types::{BlueprintActivationCommand, LogMsg, RecordingId};
 use rerun::external::re_sdk_types::blueprint::archetypes::{
-    Background, ContainerBlueprint, EntityBehavior, EyeControls3D, TimePanelBlueprint,
-    ViewBlueprint, ViewContents, ViewportBlueprint,
+    Background, ContainerBlueprint, EntityBehavior, EyeControls3D, PanelBlueprint,
+    TimePanelBlueprint, ViewBlueprint, ViewContents, ViewportBlueprint,
 };
 use rerun::{EntityPath, RecordingStream, RecordingStreamBuilder, RecordingStreamResult};
 
@@ -116,7 +116,7 @@ pub fn send(
     ] {
         column.push(series_view(&bp, e, name)?);
     }
-    let (_, right) = container(&bp, ContainerKind::Vertical, &column, &[1.2, 1.0, 1.0, 1.0])?;
+    let (_, right) = container(&bp, ContainerKind::Vertical, &column, &[1.5, 1.0, 1.0, 1.0])?;
     let (root, _) = container(
         &bp,
         ContainerKind::Horizontal,
@@ -130,10 +130,17 @@ pub fn send(
             .with_auto_layout(false)
             .with_auto_views(false),
     )?;
-    // Simulated time, following the newest step: a file opens on its last step.
+    // Simulated time, following the newest step: a file opens on its last step. The time
+    // panel and the selection panel start collapsed, leaving the room to the views.
     bp.log(
         "time_panel",
-        &TimePanelBlueprint::new().with_timeline(timeline::TIME),
+        &TimePanelBlueprint::new()
+            .with_timeline(timeline::TIME)
+            .with_state(PanelState::Collapsed),
+    )?;
+    bp.log(
+        "selection_panel",
+        &PanelBlueprint::new().with_state(PanelState::Collapsed),
     )?;
     bp.log_static(
         "time_panel",

@@ -1,10 +1,12 @@
 //! `sph-viewer`: rerun recordings of SPH runs.
 //!
 //! Owns the conversion of an H5Part series into a `.rrd` recording (rerun 0.36): timelines
-//! `step` and `time`, liquid particles and a gas slab coloured by speed, static walls, the
-//! liquid surface and droplets per step, and scalar series of droplet count, Sauter diameter
-//! and liquid volume. It computes nothing physical itself: surfaces and droplets come through
-//! the [`Overlays`] trait; [`ComputedOverlays`] implements it with `sph-surface` (α-shape or
+//! `step` and `time`, the liquid surface and liquid particles coloured by speed, a slab of gas
+//! behind the liquid as a backdrop, static walls, droplet markers labelled in the file's units
+//! per step, scalar series of droplet count, Sauter diameter and liquid volume, a colour legend,
+//! and the default layout the viewer opens with (the 3D view framed on the liquid beside the
+//! series). It computes nothing physical itself: surfaces and droplets come through the
+//! [`Overlays`] trait; [`ComputedOverlays`] implements it with `sph-surface` (α-shape or
 //! iso-surface) and `sph-analysis` (droplet labelling); [`FileOverlays`] reads the meshes and the
 //! droplet table those tools already wrote (PLY per step, CSV) instead.
 //!

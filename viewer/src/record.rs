@@ -466,7 +466,18 @@ fn record_steps(
             let unit = match &diameter_unit {
                 Some(unit) => unit.clone(),
                 None => {
-                    let typical = droplets.iter().map(|d| d.diameter).fold(0.0, f64::max);
+                    // The largest detached droplet decides (a wall film is no droplet).
+                    let largest = |detached: bool| {
+                        droplets
+                            .iter()
+                            .filter(|d| !detached || !d.touches_wall)
+                            .map(|d| d.diameter)
+                            .fold(0.0, f64::max)
+                    };
+                    let typical = match largest(true) {
+                        d if d > 0.0 => d,
+                        _ => largest(false),
+                    };
                     let unit = units.length_scale(typical);
                     name_series(rec, entity::STATS_D32, format!("D32 [{}]", unit.name))
                         .map_err(log_err)?;

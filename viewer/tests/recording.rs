@@ -7,6 +7,7 @@ use std::path::Path;
 use re_chunk::Chunk;
 use re_log_encoding::Decoder;
 use re_log_types::LogMsg;
+use sph_h5part::schema::{UnitSystem, UNITS_ATTR};
 use sph_h5part::{Reader, StepReader, Writer, WriterOptions};
 use sph_viewer::{entity, record, DropletMarker, NoOverlays, Overlays, RecordParams, SurfaceMesh};
 
@@ -57,6 +58,8 @@ struct EntitySeen {
     steps: BTreeSet<i64>,
     is_static: bool,
     instances: BTreeMap<String, Vec<usize>>,
+    /// The values of text components (labels, names, documents), per component.
+    texts: BTreeMap<String, Vec<String>>,
 }
 
 fn decode(path: &Path) -> BTreeMap<String, EntitySeen> {
@@ -89,12 +92,23 @@ fn decode(path: &Path) -> BTreeMap<String, EntitySeen> {
             for row in 0..column.list_array.len() {
                 counts.push(column.list_array.value_length(row) as usize);
             }
+            if let Some(text) = column
+                .list_array
+                .values()
+                .as_any()
+                .downcast_ref::<StringArray>()
+            {
+                e.texts
+                    .entry(column.descriptor.component.to_string())
+                    .or_default()
+                    .extend((0..text.len()).map(|k| text.value(k).to_string()));
+            }
         }
     }
     seen
 }
 
-use re_chunk::external::arrow::array::Array as _;
+use re_chunk::external::arrow::array::{Array as _, StringArray};
 
 #[test]
 fn particles_walls_and_liquid_volume_are_recorded_per_step() {
@@ -198,6 +212,75 @@ fn surfaces_droplets_and_their_series_are_recorded() {
     assert_eq!(droplets.instances["Points3D:labels"], vec![2, 3]);
     assert_eq!(seen[entity::STATS_DROPLETS].steps, BTreeSet::from([7, 14]));
     assert_eq!(seen[entity::STATS_D32].steps.len(), 2);
+    // A file without a `units` attribute is SI: 10 µm droplets are labelled in µm.
+    let labels = &droplets.texts["Points3D:labels"];
+    assert!(labels.contains(&"#1 d = 10.0 µm".to_string()), "{labels:?}");
+    assert_eq!(
+        seen[entity::STATS_D32].texts["SeriesLines:names"],
+        vec!["D32 [µm]"]
+    );
+
+    // The default layout: the 3D view's camera, and the liquid particles hidden behind the
+    // surface.
+    let blueprint = |suffix: &str| {
+        seen.iter()
+            .find(|(path, _)| path.starts_with("view/") && path.ends_with(suffix))
+            .unwrap_or_else(|| panic!("no blueprint entity view/…{suffix}"))
+            .1
+    };
+    let eye = blueprint("/EyeControls3D");
+    for c in ["position", "look_target", "eye_up"] {
+        assert_eq!(
+            eye.instances[&format!("EyeControls3D:{c}")],
+            vec![1],
+            "{eye:?}"
+        );
+    }
+    let hidden = blueprint("/ViewContents/overrides/liquid/particles/visualizers");
+    assert!(
+        hidden.instances.contains_key("EntityBehavior:visible"),
+        "{hidden:?}"
+    );
+    assert!(seen.contains_key("viewport"), "{:?}", seen.keys());
+}
+
+#[test]
+fn labels_use_the_units_of_a_dimensionless_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("disc.h5part");
+    write_series(&input, 2);
+    {
+        let mut w = Writer::open_series(&input, WriterOptions::default()).unwrap();
+        let scaled = UnitSystem::Scaled {
+            length: "D".into(),
+            velocity: "U".into(),
+            density: "ρ_g".into(),
+        };
+        w.set_attr(UNITS_ATTR, scaled.attribute(2)).unwrap();
+        w.finish().unwrap();
+    }
+    let output = dir.path().join("scaled.rrd");
+    record(
+        &RecordParams::new(&input, &output),
+        &mut FixedOverlays,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let seen = decode(&output);
+    let labels = &seen[entity::DROPLETS].texts["Points3D:labels"];
+    assert!(
+        labels.contains(&"#1 d = 0.000010 D".to_string()),
+        "{labels:?}"
+    );
+    assert_eq!(
+        seen[entity::STATS_D32].texts["SeriesLines:names"],
+        vec!["D32 [D]"]
+    );
+    let legend = &seen[entity::LEGEND].texts["TextDocument:text"];
+    assert!(
+        legend[0].contains(" U") && legend[0].contains("D/U"),
+        "{legend:?}"
+    );
 }
 
 #[test]
