@@ -33,7 +33,7 @@ const LIMIT: Duration = Duration::from_secs(120);
 /// which tells the picture's client where the view is.
 const VIEW_BACKGROUND: &str = "22,28,38";
 /// The least share of the 3D view the liquid's colours must cover in the default view's
-/// picture (the tiny case's two drops cover 0.XX of it).
+/// picture (the tiny case's two drops cover 0.094 of it at 1200 × 750).
 const LIQUID_SHARE: f64 = 0.05;
 
 fn client(kind: &str, args: &[&Path]) -> Value {
@@ -63,7 +63,8 @@ struct Row {
 #[derive(Debug, Default)]
 struct Entity {
     archetypes: BTreeSet<String>,
-    is_static: bool,
+    /// Archetypes logged statically (walls; a series' name and style beside its scalars).
+    static_archetypes: BTreeSet<String>,
     rows: Vec<Row>,
 }
 
@@ -71,10 +72,11 @@ impl Entity {
     fn steps(&self) -> Vec<i64> {
         self.rows.iter().filter_map(|r| r.step).collect()
     }
+    /// The temporal rows by step (static ones have none).
     fn by_step(&self) -> BTreeMap<i64, &Row> {
         self.rows
             .iter()
-            .map(|r| (r.step.expect("a temporal row"), r))
+            .filter_map(|r| r.step.map(|s| (s, r)))
             .collect()
     }
 }
@@ -104,7 +106,15 @@ fn decode(path: &Path) -> BTreeMap<String, Entity> {
                     .to_string(),
             )
             .or_default();
-        entity.is_static |= chunk.is_static();
+        if chunk.is_static() {
+            entity.static_archetypes.extend(
+                chunk
+                    .components()
+                    .0
+                    .values()
+                    .filter_map(|c| c.descriptor.archetype.as_ref().map(|a| a.to_string())),
+            );
+        }
         let first = entity.rows.len();
         entity
             .rows
@@ -431,7 +441,10 @@ fn tiny_crossflow_case_through_the_whole_chain() {
     }
     // A periodic box has no walls: the static `walls` entity holds no point.
     if let Some(walls) = rec.get("walls") {
-        assert!(walls.is_static);
+        assert!(walls
+            .static_archetypes
+            .iter()
+            .any(|a| a.ends_with("Points3D")));
         assert!(walls
             .rows
             .iter()
@@ -454,9 +467,12 @@ fn tiny_crossflow_case_through_the_whole_chain() {
     ] {
         let e = &rec[name];
         assert!(has_archetype(e, archetype), "{name}: {:?}", e.archetypes);
-        assert!(!e.is_static, "{name} is static");
+        assert!(
+            !e.static_archetypes.iter().any(|a| a.ends_with(archetype)),
+            "{name}: static {archetype}"
+        );
         assert_eq!(e.steps(), solver_steps, "{name}: step time points");
-        for r in &e.rows {
+        for r in e.rows.iter().filter(|r| r.step.is_some()) {
             let k = step_of[&r.step.unwrap()];
             let want = (times[k as usize] * 1e9).round() as i64;
             assert!(
@@ -554,6 +570,7 @@ fn tiny_crossflow_case_through_the_whole_chain() {
         "no 3D view of the layout's background in the picture: {picture}"
     );
     let share = picture["scale_share"].as_f64().unwrap();
+    eprintln!("default view: the liquid's colours cover {share:.3} of the 3D view ({picture})");
     assert!(
         share >= LIQUID_SHARE,
         "the liquid covers {share:.3} of the 3D view, less than {LIQUID_SHARE}: {picture}"
