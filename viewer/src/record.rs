@@ -223,12 +223,12 @@ pub fn record(
         },
     )
     .and_then(|recorded| {
-        let units_note = Legend {
+        let legend = Legend {
             units: &units,
             speed_scale,
             with_surface: recorded.surfaces,
         };
-        rec.log_static(entity::LEGEND, &units_note.document())
+        rec.log_static(entity::LEGEND, &legend.document())
             .map_err(|e| recording_error(out, e))?;
         let mut hidden = Vec::new();
         if recorded.surfaces && !params.show_liquid_particles {
