@@ -40,7 +40,7 @@ pub struct Layout {
 
 /// The 3D view's background: a dark blue-grey that neither the recording's colours nor the
 /// viewer's own (neutral) greys come near, so a picture shows where the view is.
-pub const BACKGROUND: [u8; 3] = [22, 28, 38];
+const BACKGROUND: [u8; 3] = [22, 28, 38];
 
 /// Views and containers are addressed by a random id, as the SDK does.
 fn new_id() -> uuid::Uuid {
