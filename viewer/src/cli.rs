@@ -66,7 +66,7 @@ pub struct RecordArgs {
     #[arg(long)]
     no_walls: bool,
     /// Upper end of the speed colour scale, in the file's unit of speed (default: the largest
-    /// speed recorded).
+    /// 99th percentile of the liquid's speed over the recorded steps).
     #[arg(long)]
     speed_max: Option<f64>,
     /// Liquid surface per step (3D files): α-shape, iso-surface or none.

@@ -183,13 +183,17 @@ pub fn read_step_particles(
 }
 
 /// What a recording's colour scale and camera need from one step, streamed in chunks: the
-/// largest liquid speed (0 without all of `vx vy vz`, as the layers' speeds) and the bounding
-/// box of the liquid (`None` without liquid). The colours are the liquid's, so the gas's
-/// speeds do not stretch their scale.
+/// [`SPEED_QUANTILE`] of the liquid's speeds (0 without all of `vx vy vz`, as the layers'
+/// speeds) and the bounding box of the liquid (`None` without liquid). The colours are the
+/// liquid's, so the gas's speeds do not stretch their scale, and a quantile rather than the
+/// largest speed, so a few stray fast particles do not darken every other colour.
 pub struct StepExtent {
-    pub max_liquid_speed: f64,
+    pub liquid_speed: f64,
     pub liquid_bounds: Option<Bounds>,
 }
+
+/// The quantile of the liquid's speeds at the top of the colour scale.
+pub const SPEED_QUANTILE: f64 = 0.99;
 
 /// An axis-aligned box, `min` and `max` corners.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -218,7 +222,7 @@ impl Bounds {
 /// The [`StepExtent`] of `step`; `liquid_phase` is the `phase` value of the liquid.
 pub fn step_extent(step: &StepReader, liquid_phase: u8) -> Result<StepExtent> {
     let with_velocity = VELOCITY.iter().all(|n| step.has(n));
-    let mut max: f64 = 0.0;
+    let mut speeds: Vec<f64> = Vec::new();
     let mut bounds: Option<Bounds> = None;
     step.for_each_chunk::<u8>(PHASE, CHUNK, |offset, phases| {
         if !phases.contains(&liquid_phase) {
@@ -245,14 +249,20 @@ pub fn step_extent(step: &StepReader, liquid_phase: u8) -> Result<StepExtent> {
             if let Some([vx, vy, vz]) = &velocity {
                 let s = (vx[k] * vx[k] + vy[k] * vy[k] + vz[k] * vz[k]).sqrt();
                 if s.is_finite() {
-                    max = max.max(s);
+                    speeds.push(s);
                 }
             }
         }
         Ok(())
     })?;
+    let liquid_speed = if speeds.is_empty() {
+        0.0
+    } else {
+        let k = ((speeds.len() - 1) as f64 * SPEED_QUANTILE).round() as usize;
+        *speeds.select_nth_unstable_by(k, f64::total_cmp).1
+    };
     Ok(StepExtent {
-        max_liquid_speed: max,
+        liquid_speed,
         liquid_bounds: bounds,
     })
 }

@@ -56,8 +56,8 @@ pub struct RecordParams {
     pub show_liquid_particles: bool,
     /// Hide the recorded gas in the default view.
     pub hide_gas: bool,
-    /// Upper end of the speed colour scale (`None`: the largest liquid speed over the recorded
-    /// steps).
+    /// Upper end of the speed colour scale (`None`: the largest over the recorded steps of the
+    /// liquid's 99th percentile speed).
     pub speed_max: Option<f64>,
     /// Drawn particle radius in units of the file's `dx` attribute.
     pub radius_dx: f64,
@@ -164,17 +164,17 @@ pub fn record(
     let units = reader.unit_system()?;
     // One streamed pass over the recorded steps: the colour scale means the same in every
     // step, and the camera and gas backdrop fit the liquid of the whole run.
-    let mut max_speed: f64 = 0.0;
+    let mut top_speed: f64 = 0.0;
     let mut liquid: Option<Bounds> = None;
     for &s in &steps {
         let extent = step_extent(&reader.step(s)?, params.selection.liquid_phase)?;
-        max_speed = max_speed.max(extent.max_liquid_speed);
+        top_speed = top_speed.max(extent.liquid_speed);
         liquid = match (liquid, extent.liquid_bounds) {
             (Some(a), Some(b)) => Some(a.union(b)),
             (a, b) => a.or(b),
         };
     }
-    let speed_scale = ColorScale::new(0.0, params.speed_max.unwrap_or(max_speed));
+    let speed_scale = ColorScale::new(0.0, params.speed_max.unwrap_or(top_speed));
     let view = ViewGeometry::new(liquid, dimension, dx);
     let mut selection = params.selection.clone();
     selection.slab = match params.gas {
