@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use crate::{
-    record, ComputedOverlays, DropletTable, FileOverlays, RecordParams, Slab, SurfaceKind,
+    record, ComputedOverlays, DropletTable, FileOverlays, GasLayer, RecordParams, Slab, SurfaceKind,
 };
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -43,19 +43,29 @@ pub struct RecordArgs {
     /// Show one particle in K (K ≥ 1, chosen by particle id, the same in every step).
     #[arg(long, default_value_t = 1, value_parser = sph_cli::positive::<u64>)]
     decimate: u64,
-    /// Gas slab: axis (x, y or z), centre and full width (> 0) in metres, e.g. `z:0.0:2e-5`.
-    #[arg(long, value_parser = parse_slab)]
-    slab: Option<Slab>,
-    /// Leave out the gas slab.
+    /// The gas recorded: `AXIS:CENTER:WIDTH` (axis x, y or z, in the file's length unit, width
+    /// > 0, e.g. `z:0.0:2e-5`) or `all`; default a slab 2 dx thick just behind the liquid as the
+    /// default camera sees it (2D: the whole plane, drawn behind it).
+    #[arg(long, conflicts_with = "no_gas", value_parser = parse_gas)]
+    slab: Option<GasLayer>,
+    /// Leave out the gas.
     #[arg(long)]
     no_gas: bool,
+    /// Record the gas but hide it in the default view.
+    #[arg(long, conflicts_with = "no_gas")]
+    hide_gas: bool,
     /// Leave out the liquid particles.
     #[arg(long)]
     no_liquid: bool,
+    /// Show the liquid particles in the default view (hidden there when the liquid surface is
+    /// recorded).
+    #[arg(long, conflicts_with = "no_liquid")]
+    show_liquid_particles: bool,
     /// Leave out the walls.
     #[arg(long)]
     no_walls: bool,
-    /// Upper end of the speed colour scale in m/s (default: the largest speed recorded).
+    /// Upper end of the speed colour scale, in the file's unit of speed (default: the largest
+    /// 99th percentile of the liquid's speed over the recorded steps).
     #[arg(long, value_parser = sph_cli::positive_finite)]
     speed_max: Option<f64>,
     /// Liquid surface per step (3D files): α-shape, iso-surface or none.
@@ -89,10 +99,13 @@ enum SurfaceArg {
     None,
 }
 
-fn parse_slab(text: &str) -> Result<Slab, String> {
+fn parse_gas(text: &str) -> Result<GasLayer, String> {
+    if text == "all" {
+        return Ok(GasLayer::All);
+    }
     let parts: Vec<&str> = text.split(':').collect();
     let [axis, center, width] = parts[..] else {
-        return Err(format!("`{text}` is not AXIS:CENTER:WIDTH"));
+        return Err(format!("`{text}` is not AXIS:CENTER:WIDTH or `all`"));
     };
     let axis = match axis {
         "x" => 0,
@@ -100,12 +113,12 @@ fn parse_slab(text: &str) -> Result<Slab, String> {
         "z" => 2,
         other => return Err(format!("axis `{other}` is not x, y or z")),
     };
-    Ok(Slab {
+    Ok(GasLayer::Slab(Slab {
         axis,
         center: sph_cli::finite(center).map_err(|e| format!("centre `{center}`: {e}"))?,
         half_width: 0.5
             * sph_cli::positive_finite(width).map_err(|e| format!("width `{width}`: {e}"))?,
-    })
+    }))
 }
 
 /// Run one command of the command line.
@@ -115,9 +128,15 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     params.steps = args.steps;
     params.stride = args.stride;
     params.selection.decimate = args.decimate;
-    params.selection.slab = args.slab;
-    params.gas_slice = !args.no_gas;
+    if let Some(gas) = args.slab {
+        params.gas = gas;
+    }
+    if args.no_gas {
+        params.gas = GasLayer::None;
+    }
+    params.hide_gas = args.hide_gas;
     params.liquid_particles = !args.no_liquid;
+    params.show_liquid_particles = args.show_liquid_particles;
     params.walls = !args.no_walls;
     params.speed_max = args.speed_max;
     let bar = ProgressBar::new(0).with_style(
