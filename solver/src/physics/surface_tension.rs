@@ -23,12 +23,13 @@
 //! 4. **Wetting**: a resolved particle with wall neighbours whose phase has a contact angle θ
 //!    gets n̂ = n̂_w cos θ + t̂ sin θ (n̂_w = −w_i/|w_i|, t̂ the projection of n̂ on the wall).
 //!
-//!    **4a. Mid-surface normals** (where step 2 is off): n̂_i ← unit((1 − w) n̂_i
-//!    + w Σ_j (−n̂_j) W_ij V_j / Σ_j W_ij V_j) over the resolved neighbours of another phase,
-//!    w = [`MID_SURFACE_WEIGHT`] (`mid_surface_normals`). The filter of step 2 is itself a
-//!    mean over both sides' band and takes its place where a contact angle turns it on (on
-//!    top of it the 2D contact angles drift 20–30° off theirs). A colour gradient sums over the other phase's particles, so one phase's
-//!    band normals trace the *other* phase's row, and the flipped normals of the other phase
+//!    **4a. Mid-surface normals** (where step 2 is off):
+//!    n̂_i ← unit((1 − w) n̂_i + w Σ_j (−n̂_j) W_ij V_j / Σ_j W_ij V_j) over the resolved
+//!    neighbours of another phase, w = [`MID_SURFACE_WEIGHT`] (`mid_surface_normals`). The
+//!    filter of step 2 is itself a mean over both sides' band and takes its place where a
+//!    contact angle turns it on (on top of it the 2D contact angles drift 20–30° off theirs).
+//!    A colour gradient sums over the other phase's particles, so one phase's band normals
+//!    trace the *other* phase's row, and the flipped normals of the other phase
 //!    trace this phase's own row. Where the two rows deform oppositely (the gap between the
 //!    phases breathing, no interface displacement) the divergence of step 5 taken of the first
 //!    alone has the wrong sign and the force pushes the rows further apart: a divergence-free
