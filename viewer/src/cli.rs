@@ -43,9 +43,9 @@ pub struct RecordArgs {
     /// Show one particle in K (K ≥ 1, chosen by particle id, the same in every step).
     #[arg(long, default_value_t = 1, value_parser = sph_cli::positive::<u64>)]
     decimate: u64,
-    /// The gas recorded: `AXIS:CENTER:WIDTH` (axis x, y or z, in the file's length unit, width
-    /// > 0, e.g. `z:0.0:2e-5`) or `all`; default a slab 2 dx thick just behind the liquid as the
-    /// default camera sees it (2D: the whole plane, drawn behind it).
+    /// The gas recorded: `AXIS:CENTER:WIDTH` (axis x, y or z, in the file's length unit, a
+    /// positive width, e.g. `z:0.0:2e-5`) or `all`; default a slab 2 dx thick just behind the
+    /// liquid as the default camera sees it (2D: the whole plane, drawn behind it).
     #[arg(long, conflicts_with = "no_gas", value_parser = parse_gas)]
     slab: Option<GasLayer>,
     /// Leave out the gas.
