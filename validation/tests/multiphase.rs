@@ -8,7 +8,7 @@ use sph_solver::kernel::Wendland;
 use sph_solver::testing::sample;
 use sph_validation::multiphase::{
     capillary_wave, channel_inlet_outlet, contact_angle, flat_interface, oscillating_droplet,
-    square_droplet, static_droplet, wave_rate,
+    square_droplet, static_droplet, wave_rate, wave_rate_two_layers, Layer,
 };
 use sph_validation::Measurement;
 
@@ -170,6 +170,51 @@ fn capillary_wave_reference() {
             "ν {nu}: {s:?} against SciPy's {v:?}"
         );
     }
+    // The general two-layer determinant: the symmetric relation for equal layers, and for a
+    // light inviscid upper layer Lamb's free-surface decay 2νk² at low viscosity with
+    // ω² = σk³/(ρ₁ + ρ₂).
+    for nu in [0.002, 0.005, 0.01] {
+        let layer = Layer {
+            density: 1.0,
+            viscosity: nu,
+        };
+        let (a, b) = (
+            wave_rate(k, 1.0, 1.0, nu).unwrap(),
+            wave_rate_two_layers(k, 1.0, layer, layer).unwrap(),
+        );
+        println!("ν {nu}: symmetric {a:?}, two layers {b:?}");
+        assert!(
+            (a - b).abs() <= 1e-8 * a.abs(),
+            "ν {nu}: {a:?} against {b:?}"
+        );
+    }
+    let (water, air) = (
+        Layer {
+            density: 1.0,
+            viscosity: 1e-5,
+        },
+        Layer {
+            density: 1.0 / 770.0,
+            viscosity: 0.0,
+        },
+    );
+    let s = wave_rate_two_layers(
+        k,
+        1.0,
+        water,
+        Layer {
+            viscosity: 1e-12,
+            ..air
+        },
+    )
+    .unwrap();
+    let w = (k.powi(3) / (1.0 + 1.0 / 770.0)).sqrt();
+    println!(
+        "ratio 770: {s:?}, free surface β {}, ω {w}",
+        2.0 * 1e-5 * k * k
+    );
+    assert!((-s.re / (2.0 * 1e-5 * k * k) - 1.0).abs() < 0.02, "{s:?}");
+    assert!((s.im / w - 1.0).abs() < 1e-3, "{s:?}");
     let nu = 1e-8;
     let s = wave_rate(k, 1.0, 1.0, nu).unwrap();
     let beta = k * (nu * w0).sqrt() / (2.0 * 2.0_f64.sqrt());

@@ -1,8 +1,8 @@
-//! Capillary wave (2D) between two equal fluids: a standing wave y = a cos kx started at rest
-//! in a box one wavelength wide (periodic in x) and deep on both sides, against the linear
-//! viscous normal mode.
+//! Capillary wave (2D): a standing wave y = a cos kx on the interface of a liquid under a gas,
+//! started at rest in a box one wavelength wide (periodic in x) and deep on both sides, against
+//! the linear viscous normal mode of the two layers ([`wave_rate_two_layers`]).
 //!
-//! The reference. For two fluids of the same density ρ and kinematic viscosity ν, both deep
+//! At density ratio 1 the mode has a closed form. For two fluids of the same density ρ and kinematic viscosity ν, both deep
 //! (kH ≫ 1), the flow is antisymmetric about the interface, so the tangential velocity
 //! vanishes there and each half is the problem of one fluid under half the capillary
 //! stiffness. Its normal mode e^{st} (Prosperetti's normal-mode analysis, the velocity a
@@ -51,6 +51,88 @@ pub fn wave_rate(k: Real, sigma: Real, rho: Real, nu: Real) -> Option<Complex> {
     None
 }
 
+/// A fluid layer of the general reference: density and dynamic viscosity.
+#[derive(Clone, Copy, Debug)]
+pub struct Layer {
+    pub density: Real,
+    pub viscosity: Real,
+}
+
+/// The normal-mode rate s = −β + iω of a capillary wave of wavenumber `k` on the interface
+/// between two deep viscous layers, `lower` (y < 0) and `upper`, without gravity: the
+/// determinant of the five linear interface conditions (kinematic on both sides, continuous
+/// tangential velocity and shear stress, the normal-stress jump σk²ζ) for the modes
+/// φ₁ = A₁e^{ky}, ψ₁ = B₁e^{m₁y} below and φ₂ = A₂e^{−ky}, ψ₂ = B₂e^{−m₂y} above
+/// (u = φ_x + ψ_y, v = φ_y − ψ_x, p = −ρsφ, m = √(k² + s/ν)), found by Newton's iteration from
+/// the inviscid √(σk³/(ρ₁ + ρ₂)). For equal layers it is [`wave_rate`]'s relation.
+pub fn wave_rate_two_layers(k: Real, sigma: Real, lower: Layer, upper: Layer) -> Option<Complex> {
+    let i = Complex::new(0.0, 1.0);
+    let re = Complex::real;
+    let det = |s: Complex| {
+        let m1 = (re(k * k) + s.scale(lower.density / lower.viscosity)).sqrt();
+        let m2 = (re(k * k) + s.scale(upper.density / upper.viscosity)).sqrt();
+        let (mu1, mu2) = (lower.viscosity, upper.viscosity);
+        // Unknowns (A₁, B₁, A₂, B₂, ζ).
+        let zero = re(0.0);
+        let mut a = [
+            [re(k), (i * re(-k)), zero, zero, re(0.0) - s],
+            [zero, zero, re(-k), i * re(-k), re(0.0) - s],
+            [i * re(k), m1, i * re(-k), m2, zero],
+            [
+                (i * re(2.0 * k * k)).scale(mu1),
+                (m1 * m1 + re(k * k)).scale(mu1),
+                (i * re(2.0 * k * k)).scale(mu2),
+                (m2 * m2 + re(k * k)).scale(-mu2),
+                zero,
+            ],
+            [
+                s.scale(-lower.density) - re(2.0 * mu1 * k * k),
+                (i * m1).scale(2.0 * mu1 * k),
+                s.scale(upper.density) + re(2.0 * mu2 * k * k),
+                (i * m2).scale(2.0 * mu2 * k),
+                re(-sigma * k * k),
+            ],
+        ];
+        determinant(&mut a)
+    };
+    let w0 = (sigma * k.powi(3) / (lower.density + upper.density)).sqrt();
+    let mut s = Complex::new(-1e-3 * w0, w0);
+    for _ in 0..200 {
+        let h = Complex::new(1e-7 * s.abs(), 0.0);
+        let step = det(s) / ((det(s + h) - det(s)) / h);
+        s = s - step;
+        if step.abs() <= 1e-12 * s.abs() {
+            return (s.im > 0.0 && s.re < 0.0).then_some(s);
+        }
+    }
+    None
+}
+
+/// The determinant of a 5 × 5 complex matrix by Gaussian elimination with partial pivoting.
+fn determinant(a: &mut [[Complex; 5]; 5]) -> Complex {
+    let mut det = Complex::real(1.0);
+    for c in 0..5 {
+        let p = (c..5)
+            .max_by(|&x, &y| a[x][c].abs().total_cmp(&a[y][c].abs()))
+            .unwrap_or(c);
+        if p != c {
+            a.swap(c, p);
+            det = Complex::real(0.0) - det;
+        }
+        if a[c][c].abs() == 0.0 {
+            return Complex::real(0.0);
+        }
+        det = det * a[c][c];
+        for r in c + 1..5 {
+            let f = a[r][c] / a[c][c];
+            for q in c..5 {
+                a[r][q] = a[r][q] - f * a[c][q];
+            }
+        }
+    }
+    det
+}
+
 /// The cos kx amplitude of the interface over a box `width` wide starting at x = 0 (module
 /// doc), from the particles within `band` of y = 0.
 fn amplitude(sim: &Sim<2>, k: Real, width: Real, dx: Real, band: Real) -> Real {
@@ -82,32 +164,34 @@ fn amplitude(sim: &Sim<2>, k: Real, width: Real, dx: Real, band: Real) -> Real {
     2.0 * sum / columns as Real
 }
 
-/// The one fluid property both phases share (the reference needs equal fluids).
-fn shared(
-    case: &Case,
-    what: &str,
-    get: impl Fn(&sph_solver::case::PhaseSpec) -> Real,
-) -> Result<Real, ValidationError> {
-    let value = |kind: FluidKind| case.phases.iter().find(|p| p.kind == kind).map(&get);
-    match (value(FluidKind::Liquid), value(FluidKind::Gas)) {
-        (Some(l), Some(g)) if (l - g).abs() <= 1e-12 * l.abs() => Ok(l),
-        _ => Err(ValidationError::Case(case.invalid(
-            "phase",
-            format!("the capillary-wave reference needs a liquid and a gas of the same {what}"),
-        ))),
-    }
+/// The liquid (below) and the gas (above) of the case as layers of the reference.
+fn layers(case: &Case) -> Result<(Layer, Layer), ValidationError> {
+    let layer = |kind: FluidKind| {
+        case.phases
+            .iter()
+            .find(|p| p.kind == kind)
+            .map(|p| Layer {
+                density: p.rest_density,
+                viscosity: p.viscosity,
+            })
+            .ok_or_else(|| {
+                ValidationError::Case(case.invalid("phase", "the wave needs a liquid and a gas"))
+            })
+    };
+    Ok((layer(FluidKind::Liquid)?, layer(FluidKind::Gas)?))
 }
 
-/// Capillary wave: ω and β of the interface amplitude against [`wave_rate`], over the first
-/// two periods (bars 3 % and 20 %) and over the whole run (the same bars).
+/// Capillary wave, the liquid below the gas: ω and β of the interface amplitude against
+/// [`wave_rate_two_layers`], over the first two periods (bars 3 % and 20 %) and over the whole
+/// run (the same bars).
 pub fn capillary_wave(case: &Case) -> Result<Measurement, ValidationError> {
     let t0 = Instant::now();
-    let rho = shared(case, "density", |p| p.rest_density)?;
-    let eta = shared(case, "viscosity", |p| p.viscosity)?;
+    let (liquid, gas) = layers(case)?;
+    let (rho, eta) = (liquid.density, liquid.viscosity);
     let sigma = surface_tension_of(case);
     let width = case.domain.max[0] - case.domain.min[0];
     let k = 2.0 * PI / width;
-    let theory = wave_rate(k, sigma, rho, eta / rho).ok_or_else(|| {
+    let theory = wave_rate_two_layers(k, sigma, liquid, gas).ok_or_else(|| {
         ValidationError::Case(
             case.invalid("phase", "the wave's linear theory has no oscillating mode"),
         )
@@ -152,8 +236,8 @@ pub fn capillary_wave(case: &Case) -> Result<Measurement, ValidationError> {
                 fit.omega
             ),
             reference: format!(
-                "the viscous normal mode of two equal deep fluids: ω_ref = {omega:.4} (inviscid √(σk³/2ρ) = {:.4})",
-                (sigma * k.powi(3) / (2.0 * rho)).sqrt()
+                "the viscous normal mode of the two deep layers: ω_ref = {omega:.4} (inviscid √(σk³/(ρ₁ + ρ₂)) = {:.4})",
+                (sigma * k.powi(3) / (rho + gas.density)).sqrt()
             ),
             bar: 0.03,
             measured: (fit.omega / omega - 1.0).abs(),
@@ -187,9 +271,10 @@ pub fn capillary_wave(case: &Case) -> Result<Measurement, ValidationError> {
         case: format!("{}-lambda{:.0}", case.name, width / case.dx),
         checks,
         resolution: format!(
-            "dx = {:e}, λ/dx = {:.0}, La = σρdx/η² = {la:.0}, a/λ = {:.3}, {n_fluid} fluid particles",
+            "dx = {:e}, λ/dx = {:.0}, ρ_l/ρ_g = {:.0}, La = σρ_l dx/η_l² = {la:.0}, a/λ = {:.3}, {n_fluid} fluid particles",
             case.dx,
             width / case.dx,
+            rho / gas.density,
             a0 / width
         ),
         wall_seconds: t0.elapsed().as_secs_f64(),

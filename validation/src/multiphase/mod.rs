@@ -23,7 +23,7 @@ mod flat_interface;
 mod hydrostatic;
 pub mod normal_mode;
 mod oscillation;
-pub use capillary_wave::{capillary_wave, wave_rate};
+pub use capillary_wave::{capillary_wave, wave_rate, wave_rate_two_layers, Layer};
 pub use flat_interface::flat_interface;
 pub use hydrostatic::{interface_height, two_phase_hydrostatic, wall_penetrations};
 pub use oscillation::{fit_damped_oscillation, mode_of, oscillating_droplet, DampedFit};
