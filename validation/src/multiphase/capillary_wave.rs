@@ -8,7 +8,9 @@
 //! stiffness. Its normal mode e^{st} (Prosperetti's normal-mode analysis, the velocity a
 //! potential part plus a vorticity layer e^{−q|y|}) satisfies
 //!
-//!     s² q + ω₀² (q − k) = 0,   q = √(k² + s/ν),   ω₀² = σk³/(2ρ),
+//! ```text
+//! s² q + ω₀² (q − k) = 0,   q = √(k² + s/ν),   ω₀² = σk³/(2ρ),
+//! ```
 //!
 //! whose root s = −β + iω near iω₀ the Newton iteration of [`wave_rate`] finds. At low
 //! viscosity β is not the free-surface 2νk²: the interface is a no-slip plane for each half,
