@@ -21,7 +21,7 @@
 //! the lowest gas particle, projected on cos kx; a damped cosine (with a linear drift) fitted
 //! over the first two periods and over the whole run.
 
-use super::normal_mode::Complex;
+use super::normal_mode::{determinant, Complex};
 use super::{advance, start, surface_tension_of, Sim};
 use crate::cases::ValidationError;
 use crate::multiphase::fit_damped_oscillation;
@@ -41,16 +41,7 @@ pub fn wave_rate(k: Real, sigma: Real, rho: Real, nu: Real) -> Option<Complex> {
         s * s * q + (q - Complex::real(k)).scale(w0 * w0)
     };
     let g = k * (nu * w0).sqrt() / (2.0 * 2.0_f64.sqrt());
-    let mut s = Complex::new(-g, w0 - g);
-    for _ in 0..100 {
-        let h = Complex::new(1e-7 * s.abs(), 0.0);
-        let step = f(s) / ((f(s + h) - f(s)) / h);
-        s = s - step;
-        if step.abs() <= 1e-13 * s.abs() {
-            return (s.im > 0.0 && s.re < 0.0).then_some(s);
-        }
-    }
-    None
+    damped_root(f, Complex::new(-g, w0 - g))
 }
 
 /// A fluid layer of the general reference: density and dynamic viscosity.
@@ -76,7 +67,7 @@ pub fn wave_rate_two_layers(k: Real, sigma: Real, lower: Layer, upper: Layer) ->
         let (mu1, mu2) = (lower.viscosity, upper.viscosity);
         // Unknowns (A₁, B₁, A₂, B₂, ζ).
         let zero = re(0.0);
-        let mut a = [
+        let a = [
             [re(k), (i * re(-k)), zero, zero, re(0.0) - s],
             [zero, zero, re(-k), i * re(-k), re(0.0) - s],
             [i * re(k), m1, i * re(-k), m2, zero],
@@ -95,44 +86,25 @@ pub fn wave_rate_two_layers(k: Real, sigma: Real, lower: Layer, upper: Layer) ->
                 re(-sigma * k * k),
             ],
         ];
-        determinant(&mut a)
+        determinant(a)
     };
     let w0 = (sigma * k.powi(3) / (lower.density + upper.density)).sqrt();
-    let mut s = Complex::new(-1e-3 * w0, w0);
+    damped_root(det, Complex::new(-1e-3 * w0, w0))
+}
+
+/// The root of `f` near `start` by Newton's iteration (a forward-difference derivative), where
+/// it converges to a damped oscillation (Re s < 0 < Im s).
+fn damped_root(f: impl Fn(Complex) -> Complex, start: Complex) -> Option<Complex> {
+    let mut s = start;
     for _ in 0..200 {
         let h = Complex::new(1e-7 * s.abs(), 0.0);
-        let step = det(s) / ((det(s + h) - det(s)) / h);
+        let step = f(s) / ((f(s + h) - f(s)) / h);
         s = s - step;
         if step.abs() <= 1e-12 * s.abs() {
             return (s.im > 0.0 && s.re < 0.0).then_some(s);
         }
     }
     None
-}
-
-/// The determinant of a 5 × 5 complex matrix by Gaussian elimination with partial pivoting.
-fn determinant(a: &mut [[Complex; 5]; 5]) -> Complex {
-    let mut det = Complex::real(1.0);
-    for c in 0..5 {
-        let p = (c..5)
-            .max_by(|&x, &y| a[x][c].abs().total_cmp(&a[y][c].abs()))
-            .unwrap_or(c);
-        if p != c {
-            a.swap(c, p);
-            det = Complex::real(0.0) - det;
-        }
-        if a[c][c].abs() == 0.0 {
-            return Complex::real(0.0);
-        }
-        det = det * a[c][c];
-        for r in c + 1..5 {
-            let f = a[r][c] / a[c][c];
-            for q in c..5 {
-                a[r][q] = a[r][q] - f * a[c][q];
-            }
-        }
-    }
-    det
 }
 
 /// The cos kx amplitude of the interface over a box `width` wide starting at x = 0 (module

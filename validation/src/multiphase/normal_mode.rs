@@ -261,10 +261,11 @@ impl DropMode {
     }
 }
 
-fn determinant(mut m: [[Complex; 4]; 4]) -> Complex {
+/// The determinant of an N × N complex matrix by Gaussian elimination with partial pivoting.
+pub fn determinant<const N: usize>(mut m: [[Complex; N]; N]) -> Complex {
     let mut det = Complex::real(1.0);
-    for c in 0..4 {
-        let p = (c..4)
+    for c in 0..N {
+        let p = (c..N)
             .max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs()))
             .unwrap_or(c);
         if p != c {
@@ -275,9 +276,9 @@ fn determinant(mut m: [[Complex; 4]; 4]) -> Complex {
             return Complex::real(0.0);
         }
         det = det * m[c][c];
-        for r in c + 1..4 {
+        for r in c + 1..N {
             let f = m[r][c] / m[c][c];
-            for k in c..4 {
+            for k in c..N {
                 m[r][k] = m[r][k] - f * m[c][k];
             }
         }
