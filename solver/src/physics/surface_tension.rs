@@ -42,10 +42,10 @@
 //!    −0.047 a k² cos kx (anti-restoring) where a common displacement gets +0.320 a k² cos kx.
 //!    The weighted mean of both sides' normals is the normal of the surface between the rows;
 //!    the other side's normals are kernel-filtered, so equal weights (w = ½) still leave
-//!    −0.007 a k², and w = 0.7 is the smallest tenth at which the opposite response is
-//!    restoring at λ = 5 and 10 dx (+0.009 and +0.039 a k²) while a common displacement keeps
-//!    its curvature (+0.252 at λ = 5 dx, +0.762 at 10 dx, against +0.320 and +0.775 without
-//!    the step). The whole force then has no growing interface mode and a flat capillary-wave
+//!    −0.007 a k²; the response crosses zero near w = 0.6 at λ = 5 dx (+0.0008 there), and
+//!    w = 0.7 keeps a margin (+0.009 at λ = 5 dx, +0.039 at 10 dx) while a common displacement
+//!    keeps its curvature (+0.252 at λ = 5 dx against +0.320 without the step, +1.004 at
+//!    20 dx). The whole force then has no growing interface mode and a flat capillary-wave
 //!    interface stays at roundoff. (docs/physics/surface-tension.md, step 4a.)
 //! 5. **Curvature** by the tensor divergence over the resolved band pairs (Bonet & Lok 1999):
 //!    κ_i = tr(M_i⁻¹ T_i), M_i = Σ_j V_j F_ij r_ij ⊗ r_ij,
@@ -69,8 +69,8 @@ use crate::particles::PhaseTable;
 pub const NORMAL_THRESHOLD: Real = 0.05;
 
 /// Weight w of the other phase's flipped normals in the mid-surface normal of step 4a (module
-/// doc): the smallest tenth at which two interface rows displaced oppositely get a restoring
-/// curvature at every resolved wavelength.
+/// doc): above the w ≈ 0.6 at which two interface rows displaced oppositely (λ = 5 dx) stop
+/// getting an anti-restoring curvature, with a margin.
 pub const MID_SURFACE_WEIGHT: Real = 0.7;
 
 /// A moment matrix A is inverted only where |det A| > this × (|tr A| / D)^D (steps 1 and 5);
