@@ -22,7 +22,8 @@ fn assert_first_passed(m: &Measurement) {
     assert!(m.checks[0].passed(), "{}", m.summary());
 }
 
-/// CI size R/dx = 12.5, run to t = 8 (~30 s): the mean jump over t ∈ [4, 8] is +0.27 %.
+/// CI size R/dx = 12.5, run to t = 8 (~30 s): the mean jump over t ∈ [4, 8] is +4.85 %
+/// (+2.14 % at the full R/dx = 25).
 #[test]
 fn static_droplet_2d_laplace_jump() {
     let case = sample("static-droplet-2d", Some(0.02)).unwrap();
@@ -35,9 +36,9 @@ fn square_droplet_relaxes_to_a_circle() {
     assert_passed(&square_droplet(&case).unwrap());
 }
 
-/// CI size R/dx = 12.5: the fitted damped period is 1.16 % off the linear viscous mode 2 of
-/// the drop in its box at the drop's radius as run (0.41 % at ratio 770), 9.0 % longer than
-/// Lamb's inviscid period (1.6 % at ratio 770; `sph_validation::multiphase::oscillation`). Both
+/// CI size R/dx = 12.5: the fitted damped period is 3.80 % off the linear viscous mode 2 of
+/// the drop in its box at the drop's radius as run (4.45 % at the full R/dx = 25, 4.58 % at
+/// ratio 770 there; `sph_validation::multiphase::oscillation`). Both
 /// oscillation tests also check that the interface stays closed (no void between the
 /// phases).
 #[test]
