@@ -15,7 +15,7 @@ pub struct Inspection {
     pub path: PathBuf,
     pub attrs: Vec<(String, AttrValue)>,
     pub steps: Vec<StepSummary>,
-    /// The file's size on disk.
+    /// The file's size on disk (a series: with its step files).
     pub file_bytes: u64,
 }
 
@@ -74,13 +74,7 @@ pub fn inspect(path: &Path) -> Result<Inspection> {
             datasets: step.datasets()?,
         });
     }
-    let file_bytes = std::fs::metadata(path)
-        .map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            context: "read the file size".into(),
-            source,
-        })?
-        .len();
+    let file_bytes = stored_bytes(path)?;
     Ok(Inspection {
         path: path.to_path_buf(),
         attrs: reader.attrs()?,
@@ -149,4 +143,24 @@ impl fmt::Display for Inspection {
             None => writeln!(f),
         }
     }
+}
+
+/// The bytes `path` takes on disk: the file, and for a series its step files too.
+fn stored_bytes(path: &Path) -> Result<u64> {
+    let size = |p: &Path| {
+        std::fs::metadata(p)
+            .map(|m| m.len())
+            .map_err(|source| Error::Io {
+                path: p.to_path_buf(),
+                context: "read the file size".into(),
+                source,
+            })
+    };
+    let mut bytes = size(path)?;
+    if let Ok(entries) = std::fs::read_dir(crate::steps_dir(path)) {
+        for entry in entries.flatten() {
+            bytes += size(&entry.path())?;
+        }
+    }
+    Ok(bytes)
 }

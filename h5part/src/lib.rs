@@ -9,8 +9,10 @@
 //!
 //! Entry points:
 //! - [`Writer::create`] (a whole file, renamed into place when complete) and
-//!   [`Writer::open_series`] (a run's output, valid after every committed step), each step
-//!   written through [`StepWriter`];
+//!   [`Writer::open_series`] (a run's output: an index of external links to one file per
+//!   step, valid after every committed step and after a crash at any point), each step
+//!   written through [`StepWriter`]; [`remove_series`] and [`steps_dir`] for the files of a
+//!   series;
 //! - [`Reader::open`] and [`StepReader`]: whole columns, ranges, chunk streams
 //!   ([`StepReader::for_each_chunk`]) and selections ([`StepReader::read_masked`],
 //!   [`StepReader::read_indices`]) that never hold the whole column;
@@ -54,7 +56,9 @@ pub use read::{DatasetInfo, Reader, StepReader, DEFAULT_READ_CHUNK};
 pub use split::{split, Owners};
 pub use steps::{StepSelection, StepSelectionError, STEP_SELECTION_HELP, STEP_SELECTION_SYNTAX};
 pub use types::{AttrValue, DType, Element};
-pub use write::{DatasetWriter, RealDatasetWriter, StepWriter, Writer, WriterOptions};
+pub use write::{
+    remove_series, steps_dir, DatasetWriter, RealDatasetWriter, StepWriter, Writer, WriterOptions,
+};
 
 /// Step groups are `Step#<N>`, N a decimal number (the H5Part convention).
 pub(crate) const STEP_PREFIX: &str = "Step#";
@@ -63,7 +67,6 @@ pub(crate) const STEP_PREFIX: &str = "Step#";
 #[derive(Clone, Copy)]
 pub(crate) enum Access {
     Read,
-    ReadWrite,
     /// A new file (an existing one is truncated).
     Create,
 }
@@ -76,7 +79,7 @@ pub(crate) enum Access {
 /// off: writers publish whole files by rename and series steps by linking them whole, so a
 /// reader never sees a half-written file or step, locks or not.
 pub(crate) fn open_file(path: &std::path::Path, access: Access) -> hdf5::Result<hdf5::File> {
-    use hdf5_sys::h5f::{H5Fcreate, H5Fopen, H5F_ACC_RDONLY, H5F_ACC_RDWR, H5F_ACC_TRUNC};
+    use hdf5_sys::h5f::{H5Fcreate, H5Fopen, H5F_ACC_RDONLY, H5F_ACC_TRUNC};
     use std::os::unix::ffi::OsStrExt;
     let name = std::ffi::CString::new(path.as_os_str().as_bytes())
         .map_err(|_| hdf5::Error::from("a file name with a NUL byte"))?;
@@ -89,7 +92,6 @@ pub(crate) fn open_file(path: &std::path::Path, access: Access) -> hdf5::Result<
         let id = unsafe {
             match access {
                 Access::Read => H5Fopen(name.as_ptr(), H5F_ACC_RDONLY, fapl.id()),
-                Access::ReadWrite => H5Fopen(name.as_ptr(), H5F_ACC_RDWR, fapl.id()),
                 Access::Create => H5Fcreate(
                     name.as_ptr(),
                     H5F_ACC_TRUNC,

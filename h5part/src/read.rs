@@ -109,13 +109,21 @@ impl Reader {
 
     /// Step `index`.
     pub fn step(&self, index: u64) -> Result<StepReader> {
-        let group = self
-            .file
-            .group(&step_group_name(index))
-            .map_err(|_| Error::MissingStep {
-                path: self.path.clone(),
-                step: index,
-            })?;
+        let name = step_group_name(index);
+        // A series links each step to its own file, which may be missing or unreadable.
+        let group = self.file.group(&name).map_err(|e| {
+            if self.file.link_exists(&name) {
+                Error::Open {
+                    path: self.path.clone(),
+                    reason: format!("step `{name}`: {}", crate::error::hdf5_reason(&e)),
+                }
+            } else {
+                Error::MissingStep {
+                    path: self.path.clone(),
+                    step: index,
+                }
+            }
+        })?;
         Ok(StepReader {
             group,
             path: self.path.clone(),

@@ -1,30 +1,50 @@
-//! Writing H5Part files: whole files renamed into place when complete, and series files that
-//! grow one complete step at a time.
+//! Writing H5Part files: whole files renamed into place when complete, and series that grow
+//! one complete step at a time.
 //!
-//! A full disk must not corrupt a series. HDF5 writes its metadata where it lies when it
-//! flushes: the root group and the superblock in place, new objects at the end of the file. A
-//! flush that runs out of space half-way leaves old metadata pointing at objects that were
-//! never written (a dangling `Step#N`, a superblock claiming more bytes than the file has), and
-//! the file no longer opens. So the space HDF5 will use is reserved before it is allocated
-//! ([`Writer::reserve`], `posix_fallocate` beyond the file's end): before a step's group, each
-//! dataset and each flush. A reservation that fails is the step's error, and nothing beyond the
-//! reserved space was ever allocated, so every later write, the clean-up of the step and the
-//! final flush of the file fall within space the file already has.
+//! A whole file ([`Writer::create`]) is written under a temporary name beside its final one and
+//! renamed into place by [`Writer::finish`]; until then nothing appears under the final name.
 //!
-//! A crash (a killed process) must not corrupt a series either, for every client: h5py lists
-//! every link of the root group and opens what it names, so the root group may never name an
-//! object that is not on disk whole. HDF5 writes its cached metadata whenever its cache
-//! decides (an eviction in the middle of a step, not only at a flush), so a step built under a
-//! hidden name in the root group reaches the disk linked but half-written. A step is therefore
-//! built as an anonymous group (`H5Gcreate_anon`), reachable from no link while it is written;
-//! its commit flushes it whole to disk, then links it as `Step#N` (`H5Olink`), the one change
-//! the root group sees, and flushes again. A kill at any point leaves the committed steps
-//! linked and the file valid; an unlinked step is only unused space. Writing each step to a
-//! fresh file and renaming would give the same guarantee at the cost of copying the whole
-//! series at every step. The exception is the link itself: the flush that follows it writes
-//! several blocks of the root group's dense link storage (fractal heap, name index, object
-//! header), and a kill between two of them leaves the root group unlistable (`free block size
-//! is zero?`), about once in several hundred kills of `tests/tests/crash.rs`.
+//! A series ([`Writer::open_series`], a run's output) must stay valid, for every client, after
+//! a crash or a full disk at any point of its writing: h5py, ParaView and `h5part inspect` open
+//! it with every step completed before the failure, and a restart continues from the newest.
+//! HDF5 cannot give that inside one growing file. It writes its cached metadata in place, in
+//! address order, the superblock last; linking a step into the root group changes the group's
+//! local heap, its symbol-table nodes and B-tree and the superblock's end-of-file address, and
+//! when the heap or a node is full it moves or splits them into new space that the old
+//! metadata points at before the new is written. A kill between two of those writes leaves a
+//! root group that cannot be listed (`free block size is zero?`, `addr overflow`): measured on
+//! a writer committing tiny steps as fast as it can, 4 of 200 random kills; compact link
+//! storage in the object header only moves the hazard into new header chunks (1 in 300).
+//!
+//! So a series is a small index file and one whole file per step:
+//!
+//! ```text
+//! run.h5part                 Step#0 … Step#N: external links, the file attributes
+//! run.h5part.steps/step-0.h5part   Step#0 (a whole H5Part file of one step)
+//! run.h5part.steps/step-1.h5part   …
+//! ```
+//!
+//! A commit writes the step's file whole under a temporary name and renames it into place,
+//! then writes a new index naming every step under a temporary name and renames it over the
+//! old one. Renames are atomic, so at any moment the index on disk names only step files that
+//! are on disk whole, and a kill leaves at most an unused step file or temporary, which the
+//! next [`Writer::open_series`] of the series removes. HDF5 follows the external links for
+//! every reader (h5py, ParaView's H5Part reader, this crate's [`crate::Reader`]), resolving
+//! them against the index file's directory. Each step file is an H5Part file of its own.
+//! Rewriting the index costs one link per step at each commit, tens of kilobytes for a run of
+//! a thousand output steps.
+//!
+//! A full disk must not corrupt a file either. HDF5 writes new objects at the end of the file
+//! and trims it back at each flush; a flush that runs out of space half-way leaves metadata
+//! pointing at objects that were never written. So the space HDF5 will use is reserved before
+//! it is allocated ([`FileWriter::reserve`], `posix_fallocate` beyond the file's end): before a
+//! step's group, each dataset and each flush. A reservation that fails is the step's error, and
+//! nothing beyond the reserved space was ever allocated. The index of a series is small and
+//! written under a temporary name, so a failure there leaves the old index in place.
+//!
+//! Within a file a step is built as an anonymous group (`H5Gcreate_anon`), reachable from no
+//! link while it is written, and linked as `Step#N` (`H5Olink`) only when complete: a failed
+//! step leaves no link behind in a file that is then finished.
 
 use std::cell::Cell;
 use std::path::{Path, PathBuf};
@@ -63,17 +83,45 @@ impl Default for WriterOptions {
 /// root group's growth) beyond its data, reserved ahead of it.
 const METADATA_MARGIN: u64 = 64 << 10;
 
-/// An H5Part file being written. See [`Writer::create`] and [`Writer::open_series`].
+/// An H5Part file being written: a whole file ([`Writer::create`]) or a series
+/// ([`Writer::open_series`]); see the module documentation.
 pub struct Writer {
+    path: PathBuf,
+    layout: Layout,
+}
+
+enum Layout {
+    Whole(FileWriter),
+    Series(Box<Series>),
+}
+
+/// A series: its index and the file of the step being written.
+struct Series {
+    index: SeriesIndex,
+    options: WriterOptions,
+    current: Option<FileWriter>,
+}
+
+/// The index file of a series as it will be written: its attributes and the steps it links.
+struct SeriesIndex {
+    path: PathBuf,
+    /// The step files' directory beside the index, as the links name it.
+    dir_name: String,
+    /// The steps in index order, each with the file in the step directory that holds it.
+    steps: Vec<(u64, String)>,
+    attrs: Vec<(String, AttrValue)>,
+    /// Whether the index on disk (if any) differs from this one.
+    unpublished: bool,
+}
+
+/// One HDF5 file being written under a temporary name and renamed to `path` when closed.
+struct FileWriter {
     file: Option<hdf5::File>,
-    /// The same file, opened for [`Writer::reserve`] (the descriptor follows a rename).
+    /// The same file, opened for [`FileWriter::reserve`] (the descriptor follows a rename).
     space: std::fs::File,
     path: PathBuf,
     /// Where the file lives until it may appear under `path`.
     temp: Option<PathBuf>,
-    /// Whether only `finish` moves `temp` into place (true), or already the first committed
-    /// step (false, series files).
-    whole_file: bool,
     options: WriterOptions,
 }
 
@@ -89,13 +137,79 @@ fn open_for_space(at: &Path, path: &Path) -> Result<std::fs::File> {
         })
 }
 
+/// The temporary name beside `path` a file is written under: hidden, and marked `.tmp-` so
+/// that [`remove_strays`] knows it.
 fn temp_name(path: &Path) -> PathBuf {
     static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let mut name = std::ffi::OsString::from(".");
     name.push(path.file_name().unwrap_or_default());
-    name.push(format!(".tmp-{}-{n}", std::process::id()));
+    name.push(format!("{TEMP_MARK}{}-{n}", std::process::id()));
     path.with_file_name(name)
+}
+
+const TEMP_MARK: &str = ".tmp-";
+
+/// The directory of the step files of the series `path` (`run.h5part.steps` beside
+/// `run.h5part`).
+pub fn steps_dir(path: &Path) -> PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".steps");
+    path.with_file_name(name)
+}
+
+/// The file of step `index` in a series' step directory.
+fn step_file_name(index: u64) -> String {
+    format!("step-{index}.h5part")
+}
+
+/// Remove a series (its index and its step files) or a whole file at `path`; what does not
+/// exist is not an error.
+pub fn remove_series(path: &Path) -> std::io::Result<()> {
+    let gone = |r: std::io::Result<()>| match r {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        r => r,
+    };
+    gone(std::fs::remove_file(path))?;
+    gone(std::fs::remove_dir_all(steps_dir(path)))
+}
+
+/// What a kill can leave of a series besides its index: temporaries of the index and of step
+/// files, and step files the index does not name (renamed into place, the index not yet).
+/// Best effort: a stray left behind is unused space, never a wrong step.
+fn remove_strays(index: &SeriesIndex) {
+    let temp_of_index = {
+        let mut t = std::ffi::OsString::from(".");
+        t.push(index.path.file_name().unwrap_or_default());
+        t.push(TEMP_MARK);
+        t.to_string_lossy().into_owned()
+    };
+    let parent = match index.path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if let Ok(entries) = std::fs::read_dir(&parent) {
+        for entry in entries.flatten() {
+            if entry
+                .file_name()
+                .to_string_lossy()
+                .starts_with(&temp_of_index)
+            {
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
+    }
+    let named: std::collections::BTreeSet<&String> = index.steps.iter().map(|s| &s.1).collect();
+    if let Ok(entries) = std::fs::read_dir(steps_dir(&index.path)) {
+        for entry in entries.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            let ours = name.contains(TEMP_MARK)
+                || (name.starts_with("step-") && name.ends_with(".h5part"));
+            if ours && !named.contains(&name) {
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
+    }
 }
 
 impl Writer {
@@ -103,53 +217,303 @@ impl Writer {
     /// [`Writer::finish`]. Dropped without `finish`, the temporary file is removed and nothing
     /// appears under `path`.
     pub fn create(path: impl AsRef<Path>, options: WriterOptions) -> Result<Writer> {
-        Self::create_temp(path.as_ref(), options, true)
-    }
-
-    fn create_temp(path: &Path, options: WriterOptions, whole_file: bool) -> Result<Writer> {
-        let temp = temp_name(path);
-        let file =
-            crate::open_file(&temp, crate::Access::Create).at(path, || "create file".into())?;
-        let space = open_for_space(&temp, path)?;
+        let path = path.as_ref();
         Ok(Writer {
-            file: Some(file),
-            space,
             path: path.to_path_buf(),
-            temp: Some(temp),
-            whole_file,
-            options,
+            layout: Layout::Whole(FileWriter::create(path, options)?),
         })
     }
 
-    /// A series file that grows during a run: created if absent, otherwise opened for appending.
-    /// Each step is written unlinked and linked as `Step#N` only when complete and on disk (see
-    /// the module documentation), so the file on disk only ever holds complete steps. A new
-    /// file appears under `path` with its first committed step.
+    /// A series that grows during a run (see the module documentation): created if absent,
+    /// otherwise opened for appending, after removing what a crash may have left beside it.
+    /// The index appears under `path` with the first committed step (or at
+    /// [`Writer::finish`]). A file that holds its steps itself (a whole file) cannot be
+    /// continued as a series.
     pub fn open_series(path: impl AsRef<Path>, options: WriterOptions) -> Result<Writer> {
         let path = path.as_ref();
-        if !path.exists() {
-            return Self::create_temp(path, options, false);
-        }
-        let file = crate::open_file(path, crate::Access::ReadWrite)
-            .map_err(|e| crate::open_error(path, e))?;
-        let space = open_for_space(path, path)?;
-        Ok(Writer {
-            file: Some(file),
-            space,
+        let dir_name = steps_dir(path)
+            .file_name()
+            .and_then(|n| n.to_str())
+            .map(str::to_owned)
+            .ok_or_else(|| Error::Usage {
+                path: path.to_path_buf(),
+                message: "a series needs a file name in UTF-8 (its step files are linked by name)"
+                    .into(),
+            })?;
+        let mut index = SeriesIndex {
             path: path.to_path_buf(),
-            temp: None,
-            whole_file: false,
-            options,
+            dir_name,
+            steps: Vec::new(),
+            attrs: Vec::new(),
+            unpublished: true,
+        };
+        if path.exists() {
+            index.read(path)?;
+        }
+        remove_strays(&index);
+        Ok(Writer {
+            path: path.to_path_buf(),
+            layout: Layout::Series(Box::new(Series {
+                index,
+                options,
+                current: None,
+            })),
         })
+    }
+
+    /// The path the file (a series' index) has or will have when complete.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Set a file attribute (replacing one of the same name).
+    pub fn set_attr(&mut self, name: &str, value: impl Into<AttrValue>) -> Result<()> {
+        let value = value.into();
+        match &mut self.layout {
+            Layout::Whole(file) => write_attr(&file.path, file.file(), name, &value),
+            Layout::Series(series) => {
+                let attrs = &mut series.index.attrs;
+                match attrs.iter_mut().find(|(n, _)| n == name) {
+                    Some(slot) => slot.1 = value,
+                    None => attrs.push((name.to_owned(), value)),
+                }
+                series.index.unpublished = true;
+                Ok(())
+            }
+        }
+    }
+
+    /// The step indices already in the file, in numeric order.
+    pub fn steps(&self) -> Result<Vec<u64>> {
+        match &self.layout {
+            Layout::Whole(file) => crate::read::step_indices(&file.path, file.file()),
+            Layout::Series(series) => Ok(series.index.steps.iter().map(|s| s.0).collect()),
+        }
+    }
+
+    /// Remove every step with index > `last_kept` (a run restarted from an earlier step).
+    pub fn remove_steps_after(&mut self, last_kept: u64) -> Result<()> {
+        match &mut self.layout {
+            Layout::Whole(file) => {
+                let steps = crate::read::step_indices(&file.path, file.file())?;
+                for index in steps.into_iter().filter(|&i| i > last_kept) {
+                    let name = step_group_name(index);
+                    file.file()
+                        .unlink(&name)
+                        .at(&file.path, || format!("remove step `{name}`"))?;
+                }
+                file.file().flush().at(&file.path, || "flush".into())
+            }
+            Layout::Series(series) => {
+                let index = &mut series.index;
+                if index.steps.iter().all(|s| s.0 <= last_kept) {
+                    return Ok(());
+                }
+                let (kept, removed): (Vec<_>, Vec<_>) =
+                    index.steps.drain(..).partition(|s| s.0 <= last_kept);
+                index.steps = kept;
+                index.unpublished = true;
+                index.publish()?;
+                // Unnamed by the index now; a kill before they are gone leaves strays.
+                let dir = steps_dir(&index.path);
+                for (_, file) in removed {
+                    if index.steps.iter().all(|s| s.1 != file) {
+                        let _ = std::fs::remove_file(dir.join(file));
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Begin step group `Step#<index>` with the attributes `TimeValue` = `time` (simulated
+    /// seconds, the name ParaView's reader uses) and `Step` = `solver_step`.
+    pub fn begin_step(
+        &mut self,
+        index: u64,
+        time: f64,
+        solver_step: u64,
+    ) -> Result<StepWriter<'_>> {
+        match &mut self.layout {
+            Layout::Whole(file) => file.begin_step(index, time, solver_step, None),
+            Layout::Series(series) => {
+                if series.index.steps.iter().any(|s| s.0 == index) {
+                    return Err(Error::Usage {
+                        path: self.path.clone(),
+                        message: format!("step `{}` already exists", step_group_name(index)),
+                    });
+                }
+                let dir = steps_dir(&self.path);
+                std::fs::create_dir_all(&dir).map_err(|source| Error::Io {
+                    path: dir.clone(),
+                    context: "create the directory of the step files".into(),
+                    source,
+                })?;
+                let Series {
+                    index: series_index,
+                    options,
+                    current,
+                } = &mut **series;
+                // A step begun before and never committed is dropped with its temporary.
+                *current = None;
+                let file = current.insert(FileWriter::create(
+                    &dir.join(step_file_name(index)),
+                    *options,
+                )?);
+                file.begin_step(index, time, solver_step, Some(series_index))
+            }
+        }
+    }
+
+    /// Flush, close and move the file into place (a series: write its index if it changed).
+    pub fn finish(mut self) -> Result<()> {
+        match &mut self.layout {
+            Layout::Whole(file) => file.close(),
+            Layout::Series(series) => {
+                series.current = None;
+                if series.index.unpublished {
+                    series.index.publish()?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+impl SeriesIndex {
+    /// Take the steps and attributes of the file at `path`: a series' index, or a whole file
+    /// (`sph-solve decompose`'s pieces, a merged file), which becomes the one step file of all
+    /// its steps and is replaced by an index. The whole file is hard-linked into the step
+    /// directory before the index is renamed over it, so a kill in between leaves it whole
+    /// under its own name.
+    fn read(&mut self, path: &Path) -> Result<()> {
+        let file =
+            crate::open_file(path, crate::Access::Read).map_err(|e| crate::open_error(path, e))?;
+        let mut external = std::collections::BTreeSet::new();
+        file.iter_visit_default(|name, info| {
+            if info.link_type == hdf5::LinkType::External {
+                external.insert(name.to_owned());
+            }
+            Ok(())
+        })
+        .at(path, || "list groups".into())?;
+        let mut inside = Vec::new();
+        let mut linked = Vec::new();
+        for index in crate::read::step_indices(path, &file)? {
+            let group = step_group_name(index);
+            if !external.contains(&group) {
+                inside.push(index);
+                continue;
+            }
+            let target =
+                external_file(&file, &group).at(path, || format!("read the link `{group}`"))?;
+            let name = target
+                .strip_prefix(&format!("{}/", self.dir_name))
+                .filter(|n| !n.contains('/'))
+                .ok_or_else(|| Error::Usage {
+                    path: path.to_path_buf(),
+                    message: format!(
+                        "`{group}` links to {target}, not to a file in {}/",
+                        self.dir_name
+                    ),
+                })?;
+            linked.push((index, name.to_owned()));
+        }
+        self.attrs = crate::types::read_attrs(path, &file, "file")?;
+        drop(file);
+        if inside.is_empty() {
+            self.steps = linked;
+            self.unpublished = false;
+            return Ok(());
+        }
+        if !linked.is_empty() {
+            return Err(Error::Usage {
+                path: path.to_path_buf(),
+                message: "holds steps of its own and links to step files: not a series".into(),
+            });
+        }
+        let dir = steps_dir(path);
+        let name = step_file_name(inside[0]);
+        let whole = dir.join(&name);
+        let io = |context: &str, source| Error::Io {
+            path: whole.clone(),
+            context: context.to_owned(),
+            source,
+        };
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| io("create the directory of the step files", e))?;
+        match std::fs::remove_file(&whole) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(io("remove a stray step file", e));
+            }
+            _ => {}
+        }
+        std::fs::hard_link(path, &whole)
+            .map_err(|e| io(&format!("link {} here", path.display()), e))?;
+        self.steps = inside.into_iter().map(|i| (i, name.clone())).collect();
+        self.unpublished = true;
+        self.publish()
+    }
+
+    /// Write the index under a temporary name and rename it over the old one: the index on
+    /// disk is always a whole one.
+    fn publish(&mut self) -> Result<()> {
+        let temp = temp_name(&self.path);
+        let result = self.write_to(&temp).and_then(|()| {
+            std::fs::rename(&temp, &self.path).map_err(|source| Error::Io {
+                path: self.path.clone(),
+                context: format!("rename {} into place", temp.display()),
+                source,
+            })
+        });
+        if result.is_err() {
+            let _ = std::fs::remove_file(&temp);
+        }
+        result?;
+        self.unpublished = false;
+        Ok(())
+    }
+
+    fn write_to(&self, temp: &Path) -> Result<()> {
+        let file = crate::open_file(temp, crate::Access::Create)
+            .at(&self.path, || "create the index".into())?;
+        for (name, value) in &self.attrs {
+            write_attr(&self.path, &file, name, value)?;
+        }
+        for (i, step_file) in &self.steps {
+            let group = step_group_name(*i);
+            let target = format!("{}/{step_file}", self.dir_name);
+            file.link_external(&target, &group, &group)
+                .at(&self.path, || format!("link `{group}` to {target}"))?;
+        }
+        file.close().at(&self.path, || "close the index".into())
+    }
+}
+
+impl FileWriter {
+    fn create(path: &Path, options: WriterOptions) -> Result<FileWriter> {
+        let temp = temp_name(path);
+        let opened = crate::open_file(&temp, crate::Access::Create)
+            .at(path, || "create file".into())
+            .and_then(|file| Ok((file, open_for_space(&temp, path)?)));
+        match opened {
+            Ok((file, space)) => Ok(FileWriter {
+                file: Some(file),
+                space,
+                path: path.to_path_buf(),
+                temp: Some(temp),
+                options,
+            }),
+            Err(e) => {
+                // HDF5 may have created the file before failing (a full disk).
+                let _ = std::fs::remove_file(&temp);
+                Err(e)
+            }
+        }
     }
 
     fn file(&self) -> &hdf5::File {
-        self.file.as_ref().expect("file is open until finish")
-    }
-
-    /// The path the file has (or will have) when complete.
-    pub fn path(&self) -> &Path {
-        &self.path
+        self.file.as_ref().expect("file is open until closed")
     }
 
     /// Make sure the file has `bytes` (plus [`METADATA_MARGIN`]) of disk space beyond what HDF5
@@ -175,35 +539,13 @@ impl Writer {
         Ok(())
     }
 
-    /// Set a file attribute (replacing one of the same name).
-    pub fn set_attr(&mut self, name: &str, value: impl Into<AttrValue>) -> Result<()> {
-        write_attr(&self.path, self.file(), name, &value.into())
-    }
-
-    /// The step indices already in the file, in numeric order.
-    pub fn steps(&self) -> Result<Vec<u64>> {
-        crate::read::step_indices(&self.path, self.file())
-    }
-
-    /// Remove every step with index > `last_kept` (a run restarted from an earlier step).
-    pub fn remove_steps_after(&mut self, last_kept: u64) -> Result<()> {
-        for index in self.steps()?.into_iter().filter(|&i| i > last_kept) {
-            let name = step_group_name(index);
-            self.file()
-                .unlink(&name)
-                .at(&self.path, || format!("remove step `{name}`"))?;
-        }
-        self.file().flush().at(&self.path, || "flush".into())
-    }
-
-    /// Begin step group `Step#<index>` with the attributes `TimeValue` = `time` (simulated
-    /// seconds, the name ParaView's reader uses) and `Step` = `solver_step`.
-    pub fn begin_step(
-        &mut self,
+    fn begin_step<'w>(
+        &'w mut self,
         index: u64,
         time: f64,
         solver_step: u64,
-    ) -> Result<StepWriter<'_>> {
+        series: Option<&'w mut SeriesIndex>,
+    ) -> Result<StepWriter<'w>> {
         let final_name = step_group_name(index);
         if self.file().link_exists(&final_name) {
             return Err(Error::Usage {
@@ -221,6 +563,7 @@ impl Writer {
         write_attr(&self.path, &group, "Step", &AttrValue::U64(solver_step))?;
         Ok(StepWriter {
             writer: self,
+            series,
             group,
             index,
             final_name,
@@ -229,17 +572,13 @@ impl Writer {
         })
     }
 
-    /// After a committed step: a series file is complete at every step, a whole file only at
-    /// `finish`.
-    fn publish(&mut self) -> Result<()> {
-        self.file().flush().at(&self.path, || "flush".into())?;
-        if self.whole_file {
+    /// Flush, close and move the file to its final name (once; later calls do nothing).
+    fn close(&mut self) -> Result<()> {
+        let Some(file) = self.file.take() else {
             return Ok(());
-        }
-        self.move_into_place()
-    }
-
-    fn move_into_place(&mut self) -> Result<()> {
+        };
+        file.flush().at(&self.path, || "flush".into())?;
+        file.close().at(&self.path, || "close".into())?;
         if let Some(temp) = self.temp.take() {
             std::fs::rename(&temp, &self.path).map_err(|source| Error::Io {
                 path: self.path.clone(),
@@ -249,20 +588,12 @@ impl Writer {
         }
         Ok(())
     }
-
-    /// Flush, close and (for [`Writer::create`]) move the file to its final name.
-    pub fn finish(mut self) -> Result<()> {
-        self.file().flush().at(&self.path, || "flush".into())?;
-        let file = self.file.take().expect("file is open until finish");
-        file.close().at(&self.path, || "close".into())?;
-        self.move_into_place()
-    }
 }
 
-impl Drop for Writer {
+impl Drop for FileWriter {
     fn drop(&mut self) {
-        // An unfinished whole file, or a series that never committed a step, must not appear
-        // under its final name, and its temporary must not linger.
+        // An unfinished file must not appear under its final name, and its temporary must not
+        // linger.
         if let Some(temp) = self.temp.take() {
             drop(self.file.take());
             let _ = std::fs::remove_file(temp);
@@ -271,9 +602,12 @@ impl Drop for Writer {
 }
 
 /// One step being written; becomes visible as `Step#N` on [`StepWriter::commit`]. Dropped
-/// without a commit, its unlinked group is freed when its last handle closes.
+/// without a commit, its unlinked group is freed when its last handle closes (in a series,
+/// its step file is removed when the next step begins or the writer is dropped).
 pub struct StepWriter<'w> {
-    writer: &'w mut Writer,
+    writer: &'w mut FileWriter,
+    /// The series the step's file belongs to, if any.
+    series: Option<&'w mut SeriesIndex>,
     /// Anonymous until the commit links it.
     group: hdf5::Group,
     index: u64,
@@ -376,7 +710,8 @@ impl StepWriter<'_> {
     }
 
     /// Finish the step: all datasets must have equal length and be completely written. The
-    /// group is then flushed, linked as `Step#N` and the file flushed again.
+    /// group is then flushed and linked as `Step#N`; a whole file is flushed again, a series'
+    /// step file is closed and moved into place and the series' index rewritten to name it.
     pub fn commit(self) -> Result<()> {
         let path = self.writer.path.clone();
         if self.open_datasets.get() > 0 {
@@ -405,7 +740,25 @@ impl StepWriter<'_> {
             .at(&path, || format!("{}: flush", self.final_name))?;
         link(&self.group, self.writer.file(), &self.final_name)
             .at(&path, || format!("link `{}`", self.final_name))?;
-        self.writer.publish()
+        let StepWriter {
+            writer,
+            series,
+            group,
+            index,
+            ..
+        } = self;
+        drop(group);
+        match series {
+            None => writer.file().flush().at(&path, || "flush".into()),
+            Some(series) => {
+                // The step's file on disk whole, then the index that names it.
+                writer.close()?;
+                let at = series.steps.partition_point(|s| s.0 < index);
+                series.steps.insert(at, (index, step_file_name(index)));
+                series.unpublished = true;
+                series.publish()
+            }
+        }
     }
 }
 
@@ -435,6 +788,39 @@ fn link(object: &hdf5::Group, group: &hdf5::Group, name: &str) -> hdf5::Result<(
             )
         };
         hdf5::h5check(rc).map(|_| ())
+    })
+}
+
+/// The file the external link `name` of `group` points at.
+fn external_file(group: &hdf5::Group, name: &str) -> hdf5::Result<String> {
+    use hdf5_sys::h5l::{H5Lget_val, H5Lunpack_elink_val};
+    let name = std::ffi::CString::new(name).map_err(|e| hdf5::Error::from(e.to_string()))?;
+    let mut value = vec![0u8; 4096];
+    hdf5::sync::sync(|| {
+        // SAFETY: `value` has the length passed, `name` outlives the calls, and the unpacked
+        // pointers point into `value`, which outlives their use.
+        unsafe {
+            hdf5::h5check(H5Lget_val(
+                group.id(),
+                name.as_ptr(),
+                value.as_mut_ptr().cast(),
+                value.len(),
+                hdf5_sys::h5p::H5P_DEFAULT,
+            ))?;
+            let mut flags = 0;
+            let mut file = std::ptr::null();
+            let mut object = std::ptr::null();
+            hdf5::h5check(H5Lunpack_elink_val(
+                value.as_ptr().cast(),
+                value.len(),
+                &mut flags,
+                &mut file,
+                &mut object,
+            ))?;
+            Ok(std::ffi::CStr::from_ptr(file)
+                .to_string_lossy()
+                .into_owned())
+        }
     })
 }
 

@@ -242,6 +242,70 @@ fn series_files_hold_only_complete_steps() {
 }
 
 #[test]
+fn a_series_is_an_index_of_step_files_and_a_reopen_removes_what_a_crash_left() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("series.h5part");
+    let steps = sph_h5part::steps_dir(&path);
+    let mut w = Writer::open_series(&path, WriterOptions::default()).unwrap();
+    for k in 0..2 {
+        let mut s = w.begin_step(k, k as f64, k).unwrap();
+        s.write("x", &[k as f64]).unwrap();
+        s.commit().unwrap();
+    }
+    w.finish().unwrap();
+    let names = |d: &std::path::Path| {
+        let mut n: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        n.sort();
+        n
+    };
+    assert_eq!(names(&steps), ["step-0.h5part", "step-1.h5part"]);
+    // Each step file is an H5Part file of its own.
+    let alone = Reader::open(steps.join("step-1.h5part")).unwrap();
+    assert_eq!(alone.steps().unwrap(), vec![1]);
+    // What a kill leaves: a half-written step file, a step file the index does not name yet,
+    // a half-written index.
+    std::fs::write(steps.join(".step-2.h5part.tmp-1-0"), b"half").unwrap();
+    std::fs::copy(steps.join("step-1.h5part"), steps.join("step-7.h5part")).unwrap();
+    std::fs::write(dir.path().join(".series.h5part.tmp-1-0"), b"half").unwrap();
+    let w = Writer::open_series(&path, WriterOptions::default()).unwrap();
+    assert_eq!(w.steps().unwrap(), vec![0, 1]);
+    assert_eq!(names(&steps), ["step-0.h5part", "step-1.h5part"]);
+    assert_eq!(names(dir.path()), ["series.h5part", "series.h5part.steps"]);
+    drop(w);
+    sph_h5part::remove_series(&path).unwrap();
+    assert!(names(dir.path()).is_empty());
+}
+
+#[test]
+fn a_whole_file_continued_as_a_series_keeps_its_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_file(&dir.path().join("piece.h5part"), &[0, 3], 50, 7, 0);
+    let before = Reader::open(&path)
+        .unwrap()
+        .step(0)
+        .unwrap()
+        .read::<f64>("x")
+        .unwrap();
+    // `sph-solve decompose` writes whole files that a restart continues in place.
+    let mut w = Writer::open_series(&path, WriterOptions::default()).unwrap();
+    assert_eq!(w.steps().unwrap(), vec![0, 3]);
+    w.remove_steps_after(0).unwrap();
+    let mut s = w.begin_step(1, 1.0, 1).unwrap();
+    s.write("x", &[1.0]).unwrap();
+    s.commit().unwrap();
+    w.finish().unwrap();
+    let r = Reader::open(&path).unwrap();
+    assert_eq!(r.steps().unwrap(), vec![0, 1]);
+    assert_eq!(r.step(0).unwrap().read::<f64>("x").unwrap(), before);
+    assert_eq!(r.step(1).unwrap().read::<f64>("x").unwrap(), vec![1.0]);
+    let steps = sph_h5part::steps_dir(&path);
+    assert!(steps.join("step-0.h5part").exists() && steps.join("step-1.h5part").exists());
+}
+
+#[test]
 fn unfinished_whole_files_leave_nothing_behind() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("never.h5part");

@@ -1,15 +1,15 @@
-//! A series file survives a full disk: a writer whose file may not grow past a size (the
-//! file-size limit RLIMIT_FSIZE of a child process, which fails writes with EFBIG as a full
-//! disk fails them with ENOSPC, and needs neither root nor a mount) reports the failure in one
-//! line, and the file keeps every step committed before it, readable by this crate, by h5py
-//! and by `h5part inspect`, and open for appending (a restart).
+//! A series survives a full disk: a writer on a filesystem of a few hundred kilobytes (a
+//! tmpfs of that size, mounted in a mount namespace of the child's own, `unshare -rm`, so it
+//! needs neither root nor a mount on the host) reports the failure in one line, leaves no
+//! temporary file behind, and the series keeps every step committed before it, readable by
+//! this crate, by h5py and by `h5part inspect`, and open for appending (a restart).
 //!
-//! The child is this test binary itself, re-run with [`CHILD`] naming the series to write.
+//! The child is this test binary itself, re-run with [`CHILD`] naming the series to write;
+//! what it leaves on the small filesystem is copied out before its namespace ends.
 
 mod common;
 
 use sph_cli::check::run_ok;
-use std::os::unix::process::CommandExt;
 use std::path::Path;
 use std::process::Command;
 
@@ -67,25 +67,34 @@ fn series_survive_a_full_disk_at_any_point() {
     // part of a step's write: group, datasets, attributes, the link, the flushes.
     for trial in 0..60u64 {
         let limit = 20_000 + trial * 12_007;
-        let path = dir.path().join(format!("series-{trial}.h5part"));
-        let mut cmd = Command::new(std::env::current_exe().unwrap());
-        cmd.args(["--exact", TEST, "--nocapture", "--test-threads=1"])
-            .env(CHILD, &path);
-        // SAFETY: only async-signal-safe calls between fork and exec.
-        unsafe {
-            cmd.pre_exec(move || {
-                libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
-                let lim = libc::rlimit {
-                    rlim_cur: limit,
-                    rlim_max: limit,
-                };
-                if libc::setrlimit(libc::RLIMIT_FSIZE, &lim) != 0 {
-                    return Err(std::io::Error::last_os_error());
-                }
-                Ok(())
-            });
-        }
-        let out = cmd.output().unwrap();
+        let mount = dir.path().join(format!("mount-{trial}"));
+        let kept = dir.path().join(format!("kept-{trial}"));
+        std::fs::create_dir_all(&mount).unwrap();
+        std::fs::create_dir_all(&kept).unwrap();
+        let path = kept.join("series.h5part");
+        let out = Command::new("unshare")
+            .args([
+                "-rm",
+                "sh",
+                "-c",
+                "mount -t tmpfs -o size=$0 tmpfs \"$1\" || exit 99; \
+                 \"$3\" --exact \"$4\" --nocapture --test-threads=1; rc=$?; \
+                 cp -a \"$1\"/. \"$2\"/; exit $rc",
+            ])
+            .arg(limit.to_string())
+            .arg(&mount)
+            .arg(&kept)
+            .arg(std::env::current_exe().unwrap())
+            .arg(TEST)
+            .env(CHILD, mount.join("series.h5part"))
+            .output()
+            .expect("unshare (util-linux) runs the child in a mount namespace");
+        assert_ne!(
+            out.status.code(),
+            Some(99),
+            "cannot mount a tmpfs in a user and mount namespace: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let stdout = String::from_utf8_lossy(&out.stdout);
         let stderr = String::from_utf8_lossy(&out.stderr);
         let committed = stdout.matches("committed ").count() as u64;
@@ -100,6 +109,11 @@ fn series_survive_a_full_disk_at_any_point() {
             errors.len() == 1 && errors[0].starts_with("error: ") && errors[0].contains(".h5part"),
             "limit {limit}: not one error line:\n{stderr}"
         );
+        let temporaries: Vec<_> = walk(&kept)
+            .into_iter()
+            .filter(|p| p.to_string_lossy().contains(".tmp-"))
+            .collect();
+        assert!(temporaries.is_empty(), "limit {limit}: {temporaries:?}");
         if committed == 0 {
             // Nothing was committed: nothing appears under the final name.
             assert!(!path.exists(), "limit {limit}");
@@ -136,4 +150,18 @@ fn series_survive_a_full_disk_at_any_point() {
         check_step(&reader, committed);
     }
     assert!(seen.len() >= 5, "the limits hit too few steps: {seen:?}");
+}
+
+/// Every file under `dir`.
+fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap().flatten() {
+        let path = entry.path();
+        if path.is_dir() {
+            files.extend(walk(&path));
+        } else {
+            files.push(path);
+        }
+    }
+    files
 }

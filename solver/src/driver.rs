@@ -415,13 +415,10 @@ pub fn init_in_memory(case: &Case, out_dir: &Path) -> Result<PathBuf, SolverErro
 }
 
 pub(crate) fn remove_old(series: &Path) -> Result<(), IoError> {
-    if series.exists() {
-        std::fs::remove_file(series).map_err(|source| IoError::Directory {
-            path: series.to_path_buf(),
-            source,
-        })?;
-    }
-    Ok(())
+    sph_h5part::remove_series(series).map_err(|source| IoError::Directory {
+        path: series.to_path_buf(),
+        source,
+    })
 }
 
 /// Run a case on one rank (what `sph-solve run` does without MPI peers), calling the

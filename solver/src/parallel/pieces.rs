@@ -328,7 +328,7 @@ pub(crate) fn prepare_fresh(dir: &Path, case_name: &str) -> Result<(), IoError> 
         source,
     })?;
     for path in old_output(dir, case_name)? {
-        std::fs::remove_file(&path)
+        sph_h5part::remove_series(&path)
             .map_err(|err| io_err(&path, format!("cannot remove the old output: {err}")))?;
     }
     Ok(())
