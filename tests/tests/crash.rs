@@ -2,7 +2,7 @@
 //! writes an output step at every solver step is killed (SIGKILL, nothing runs after it) at
 //! [`TRIALS`] seeded random moments; each time the series must open in h5py (every dataset of
 //! every step read) and in `h5part inspect`, hold every step the run reported before the kill
-//! (and at most the one it was writing, if that one was complete), and `sph-solve run --restart
+//! and only whole steps, numbered without a gap, and `sph-solve run --restart
 //! DIR --from-step K --out NEW` must continue from K, the newest step it holds. [`PARAVIEW`] of
 //! the killed files (one pvpython start is seconds) must open in ParaView's own H5Part reader
 //! with every step, its time and its particles.
@@ -215,10 +215,12 @@ fn kill_and_restart(trial: u64, case: &Path, dir: &Path) -> Option<Series> {
     let indices: Vec<u64> = steps.iter().map(|s| s.0).collect();
     let newest = *indices.last().expect("a series holds a step");
     assert_eq!(indices, (0..=newest).collect::<Vec<_>>(), "trial {trial}");
-    // Every reported step, and at most the one being written after it.
+    // Every reported step. The progress lines are printed by a thread of their own, which
+    // never holds up the time loop, so on a loaded machine the log may lag the commits by
+    // more than the step being written.
     let reported = reported.unwrap_or(0);
     assert!(
-        newest == reported || newest == reported + 1,
+        newest >= reported,
         "trial {trial}: {newest} in the file, {reported} reported"
     );
     // The restart continues from the newest step: its Step#0 is that state.
