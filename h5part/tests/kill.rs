@@ -26,8 +26,8 @@ fn child(path: &Path) {
     let mut out = std::io::stdout().lock();
     for index in 0.. {
         let mut s = w.begin_step(index, index as f64, index).unwrap();
-        s.write("id", &vec![index; N]).unwrap();
-        s.write("x", &vec![index as f64; N]).unwrap();
+        s.write("id", &[index; N]).unwrap();
+        s.write("x", &[index as f64; N]).unwrap();
         s.commit().unwrap();
         writeln!(out, "{index}").unwrap();
         out.flush().unwrap();
