@@ -227,8 +227,8 @@ impl Writer {
     /// A series that grows during a run (see the module documentation): created if absent,
     /// otherwise opened for appending, after removing what a crash may have left beside it.
     /// The index appears under `path` with the first committed step (or at
-    /// [`Writer::finish`]). A file that holds its steps itself (a whole file) cannot be
-    /// continued as a series.
+    /// [`Writer::finish`]). A whole file at `path` (its steps inside it) becomes the step file
+    /// of those steps, and an index takes its place.
     pub fn open_series(path: impl AsRef<Path>, options: WriterOptions) -> Result<Writer> {
         let path = path.as_ref();
         let dir_name = steps_dir(path)
