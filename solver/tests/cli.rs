@@ -291,7 +291,21 @@ fn an_existing_series_is_replaced_only_with_overwrite() {
     let r = solve(&["run", c, "--out", o, "--steps", "3"]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let series = out.join("box-2d.h5part");
-    let before = std::fs::read(&series).unwrap();
+    // The series' index and its step files.
+    let stored = || {
+        let steps = sph_h5part::steps_dir(&series);
+        let mut files: Vec<_> = std::fs::read_dir(&steps)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        files.sort();
+        files.insert(0, series.clone());
+        files
+            .iter()
+            .map(|f| std::fs::read(f).unwrap())
+            .collect::<Vec<_>>()
+    };
+    let before = stored();
     for command in [
         &["run", c, "--out", o, "--steps", "1"][..],
         &["init", c, "--out", o],
@@ -303,9 +317,9 @@ fn an_existing_series_is_replaced_only_with_overwrite() {
             err.lines().count() == 1 && err.contains("--overwrite") && err.contains(o),
             "{err}"
         );
-        assert_eq!(std::fs::read(&series).unwrap(), before, "{command:?}");
+        assert_eq!(stored(), before, "{command:?}");
     }
     let r = solve(&["run", c, "--out", o, "--steps", "1", "--overwrite"]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    assert_ne!(std::fs::read(&series).unwrap(), before);
+    assert_ne!(stored(), before);
 }

@@ -32,8 +32,14 @@ fn files() -> Files {
             .arg(dir.path().join("run")),
     );
     let good = dir.path().join("run/box-2d.h5part");
+    // A whole file of the series' steps (a series' index alone names step files beside it).
     let no_x = dir.path().join("no-x.h5part");
-    std::fs::copy(&good, &no_x).unwrap();
+    run_ok(
+        Command::new(binary("h5part"))
+            .arg("merge")
+            .arg(&no_x)
+            .arg(&good),
+    );
     run_ok(
         Command::new(python())
             .args([
