@@ -6,6 +6,7 @@ use crate::{analysis, dam_break, scale, solver, surface};
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use mpi::traits::*;
+use sph_solver::physics::forces::Precision;
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -56,6 +57,10 @@ struct SolverArgs {
     /// Run only this dimension's boxes.
     #[arg(long, value_parser = clap::value_parser!(u8).range(2..=3))]
     dim: Option<u8>,
+    /// The arithmetic of the pressure and viscous force pass of every line (the cases'
+    /// `[numerics] precision`).
+    #[arg(long, value_parser = ["f64", "f32"], default_value = "f64")]
+    precision: String,
     /// Time the 2D box on the ranks of this job (run under mpirun) and print one line.
     #[arg(long)]
     mpi: bool,
@@ -112,6 +117,11 @@ pub fn run(cli: Cli) -> Result<()> {
             quick: args.quick,
             only: args.only,
             dimension: args.dim.map(usize::from),
+            precision: if args.precision == "f32" {
+                Precision::F32
+            } else {
+                Precision::F64
+            },
         })?),
         Command::MpiScaling(args) => {
             let exe = std::env::current_exe().context("locating sph-bench")?;

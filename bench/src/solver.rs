@@ -21,6 +21,7 @@ use sph_solver::case::{Case, CaseError};
 use sph_solver::dispatch::{with_dimension_and_kernel, Typed};
 use sph_solver::driver::simulation_from_case;
 use sph_solver::kernel::Kernel;
+use sph_solver::physics::forces::Precision;
 use sph_solver::sim::{BlowUp, Simulation, TimerPhase};
 use sph_solver::testing::two_phase_box_case;
 use std::path::Path;
@@ -177,22 +178,31 @@ fn time_sim<const D: usize, K: Kernel<D>>(
     })
 }
 
-/// Time one configuration on a `n`^D box.
+/// Time one configuration on a `n`^D box with the force pass at `precision`.
 pub fn bench_config(
     dimension: usize,
     n: usize,
     steps: u64,
     config: &Config,
+    precision: Precision,
 ) -> Result<BenchResult, CaseError> {
     let text = periodic_box_case(dimension, n, config);
-    let case = Case::parse(&text, Path::new("(benchmark case)"))?;
+    let mut case = Case::parse(&text, Path::new("(benchmark case)"))?;
+    case.numerics.precision = precision;
     timed_case(&case, steps, true)
 }
 
-/// Time the two-phase box (surface tension on) of `n`^D particles.
-pub fn bench_two_phase(dimension: usize, n: usize, steps: u64) -> Result<BenchResult, CaseError> {
+/// Time the two-phase box (surface tension on) of `n`^D particles with the force pass at
+/// `precision`.
+pub fn bench_two_phase(
+    dimension: usize,
+    n: usize,
+    steps: u64,
+    precision: Precision,
+) -> Result<BenchResult, CaseError> {
     let text = two_phase_box_case(dimension, n);
-    let case = Case::parse(&text, Path::new("(two-phase benchmark case)"))?;
+    let mut case = Case::parse(&text, Path::new("(two-phase benchmark case)"))?;
+    case.numerics.precision = precision;
     timed_case(&case, steps, true)
 }
 
@@ -235,6 +245,8 @@ pub struct Selection {
     pub only: Vec<String>,
     /// Dimension to run (2 or 3); `None`: both.
     pub dimension: Option<usize>,
+    /// The arithmetic of the force pass (`[numerics] precision`) of every line.
+    pub precision: Precision,
 }
 
 impl Selection {
@@ -267,14 +279,14 @@ pub fn run_benchmarks(selection: &Selection) -> Result<(), CaseError> {
         }
         let mut default_us = None;
         for config in CONFIGS.iter().filter(|c| selection.wants(c.name)) {
-            let r = bench_config(dim, n, steps, config)?;
+            let r = bench_config(dim, n, steps, config, selection.precision)?;
             print_result(config.name, dim, &r);
             if config.name == "default" {
                 default_us = Some(r.us_per_particle_step);
             }
         }
         if selection.wants("two-phase") {
-            let r = bench_two_phase(dim, n, steps)?;
+            let r = bench_two_phase(dim, n, steps, selection.precision)?;
             print_result("two-phase", dim, &r);
             if let Some(default_us) = default_us {
                 println!(
@@ -304,7 +316,7 @@ mod tests {
             .count();
         assert_eq!(sim.parts.n_real, n * n * n);
         assert_eq!(liquid, n * n * n / 3);
-        let r = bench_two_phase(3, n, 2).unwrap();
+        let r = bench_two_phase(3, n, 2, Precision::F64).unwrap();
         assert_eq!((r.particles, r.steps), (n * n * n, 2));
         assert!(r.us_per_particle_step > 0.0);
     }

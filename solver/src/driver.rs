@@ -140,6 +140,7 @@ pub fn simulation_from_state<const D: usize, K: Kernel<D>>(
             PairsChoice::CellPairs => PairOrder::CellPairs,
         },
         symmetric: case.numerics.symmetric,
+        precision: case.numerics.precision,
     };
     let (parts, time, step) = (state.particles, state.time, state.solver_step);
     for (i, &ph) in parts.phase.iter().enumerate() {

@@ -26,6 +26,12 @@ pub trait Kernel<const D: usize>: Copy + Send + Sync + 'static {
     fn w(&self, r: Real) -> Real;
     /// W'(r) / r (≤ 0), finite at r → 0; zero beyond the support.
     fn grad_factor(&self, r: Real) -> Real;
+    /// The dimensionless shape of W'/r in `f32` at q = r/h: W'(r)/r =
+    /// [`Kernel::grad_shape_scale`] × `grad_shape(r/h)`, for the `f32` force pass
+    /// ([`crate::physics::forces`]). Of order one on the support, zero beyond it.
+    fn grad_shape(&self, q: f32) -> f32;
+    /// The dimensional factor of [`Kernel::grad_shape`] (−5 α / h² for both kernels).
+    fn grad_shape_scale(&self) -> Real;
 }
 
 /// Wendland C2: W(q) = α_D (1 − q/2)⁴ (2q + 1), support 2h. Branch-free.
@@ -74,6 +80,16 @@ impl<const D: usize> Kernel<D> for Wendland {
         // d/dq[(1 − q/2)⁴ (2q + 1)] = −5 q (1 − q/2)³, so W'/r = −5 α (1 − q/2)³ / h².
         let t = (1.0 - 0.5 * r * self.inv_h).max(0.0);
         self.grad_prefactor * t * t * t
+    }
+
+    #[inline(always)]
+    fn grad_shape(&self, q: f32) -> f32 {
+        let t = (1.0 - 0.5 * q).max(0.0);
+        t * t * t
+    }
+
+    fn grad_shape_scale(&self) -> Real {
+        self.grad_prefactor
     }
 }
 
@@ -137,6 +153,27 @@ impl<const D: usize> Kernel<D> for Quintic {
         } else {
             0.0
         }
+    }
+
+    #[inline(always)]
+    fn grad_shape(&self, q: f32) -> f32 {
+        let a = (3.0 - q).max(0.0);
+        let b = (2.0 - q).max(0.0);
+        let c = (1.0 - q).max(0.0);
+        let p4 = |x: f32| {
+            let x2 = x * x;
+            x2 * x2
+        };
+        let bracket = p4(a) - 6.0 * p4(b) + 15.0 * p4(c);
+        if q > 0.0 {
+            bracket / q
+        } else {
+            0.0
+        }
+    }
+
+    fn grad_shape_scale(&self) -> Real {
+        -5.0 * self.alpha / (self.h * self.h)
     }
 }
 
@@ -224,6 +261,36 @@ mod tests {
         }
         assert_eq!(k.w(k.cutoff() * 1.01), 0.0);
         assert_eq!(k.grad_factor(k.cutoff() * 1.01), 0.0);
+        assert_eq!(k.grad_shape(K::SUPPORT as f32 * 1.01), 0.0);
+    }
+
+    /// The `f32` shape times its scale is W'/r to a few `f32` roundings (the arithmetic of a
+    /// dozen operations, each within half an ulp) of the largest |W'/r| on the support,
+    /// wherever a lattice neighbour can sit (q ≥ 0.2).
+    fn check_grad_shape<const D: usize, K: Kernel<D>>() {
+        let h = 0.37;
+        let k = K::new(h);
+        let peak = (0..=300)
+            .map(|i| k.grad_factor(k.cutoff() * i as Real / 300.0).abs())
+            .fold(0.0, Real::max);
+        for i in 0..=300 {
+            let q = 0.2 + (K::SUPPORT - 0.2) * i as Real / 300.0;
+            let shaped = k.grad_shape_scale() * k.grad_shape(q as f32) as Real;
+            let exact = k.grad_factor(q * h);
+            assert!(
+                (shaped - exact).abs() <= 64.0 * f32::EPSILON as Real * peak,
+                "{} D={D} q={q}: f32 shape {shaped} against {exact}",
+                K::NAME
+            );
+        }
+    }
+
+    #[test]
+    fn f32_gradient_shapes_match_the_f64_gradient_factors() {
+        check_grad_shape::<2, Wendland>();
+        check_grad_shape::<3, Wendland>();
+        check_grad_shape::<2, Quintic>();
+        check_grad_shape::<3, Quintic>();
     }
 
     #[test]

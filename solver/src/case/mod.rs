@@ -28,6 +28,15 @@
 //!   strength); particles whose number density is below `physics.shifting_surface_ratio`
 //!   (default 0.95) of the lattice's mark a free surface, near which nothing is shifted.
 
+//! - `[numerics]`: `sorted` (compaction into cell order, default true), `pairs`
+//!   (`cube-centred`, the default, `particle-centred` or `cell-pairs`), `symmetric` (each pair
+//!   evaluated once and applied ±, default true) and `precision = "f64" | "f32"` (default
+//!   `"f64"`): the arithmetic of the pressure and viscous pair-force pass. At `"f32"` the pass
+//!   reads 32-byte records (positions in 32-bit fixed point, velocities and p/σ², 1/σ² in
+//!   `f32`), evaluates each pair in `f32` and sums the pairs of a particle in `f64`
+//!   ([`crate::physics::forces::ForceInput32`]); every other pass, the state and the output
+//!   stay `f64`. The two differ by the `f32` rounding of the pair forces (bounded in
+//!   `solver/tests/force_precision.rs`), so `"f32"` runs are not bitwise those of `"f64"`.
 //! - The multiphase keys (`[[surface_tension]]`, `[[wetting]]`, `[[inlet]]`, `[[outlet]]`,
 //!   `physics.capillary_length`) and their choices are documented in [`multiphase`]; the
 //!   `circle` shape and the `strain` and `profile` initial velocities serve the droplet and
@@ -225,6 +234,9 @@ pub struct NumericsSpec {
     pub pairs: PairsChoice,
     #[serde(default = "yes")]
     pub symmetric: bool,
+    /// The arithmetic of the pressure and viscous pair-force pass (`"f64"` or `"f32"`).
+    #[serde(default)]
+    pub precision: crate::physics::forces::Precision,
 }
 
 impl Default for NumericsSpec {
@@ -233,6 +245,7 @@ impl Default for NumericsSpec {
             sorted: true,
             pairs: PairsChoice::CubeCentred,
             symmetric: true,
+            precision: crate::physics::forces::Precision::F64,
         }
     }
 }

@@ -30,13 +30,32 @@ pub fn pair_viscosity_table(phases: &PhaseTable) -> Vec<Real> {
     t
 }
 
+/// The arithmetic of the pressure and viscous pair-force pass (`[numerics] precision` of a
+/// case file).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+pub enum Precision {
+    /// Records of `f64` ([`ForceInput`]) and the pair arithmetic in `f64`.
+    #[default]
+    #[serde(rename = "f64")]
+    F64,
+    /// Records of 32-bit values ([`ForceInput32`]), the pair arithmetic in `f32`, the sums
+    /// over the pairs in `f64` ([`Frame32`]).
+    #[serde(rename = "f32")]
+    F32,
+}
+
 /// Per-particle factors p/σ² and 1/σ², filled for every particle before the force pass, and
-/// everything the pair loop reads of a particle packed into one record ([`ForceInput`]).
+/// everything the pair loop reads of a particle packed into one record: [`ForceInput`] at
+/// [`Precision::F64`], [`ForceInput32`] at [`Precision::F32`] (the other stays empty).
 #[derive(Clone, Debug)]
 pub struct ForceFactors<const D: usize> {
     pub p_over_sigma2: Vec<Real>,
     pub inv_sigma2: Vec<Real>,
     pub packed: Vec<ForceInput<D>>,
+    pub packed32: Vec<ForceInput32<D>>,
+    /// The records' precision; [`Precision::F32`] needs a [`Frame32`].
+    pub precision: Precision,
+    pub frame: Option<Frame32>,
 }
 
 impl<const D: usize> Default for ForceFactors<D> {
@@ -45,6 +64,9 @@ impl<const D: usize> Default for ForceFactors<D> {
             p_over_sigma2: Vec::new(),
             inv_sigma2: Vec::new(),
             packed: Vec::new(),
+            packed32: Vec::new(),
+            precision: Precision::F64,
+            frame: None,
         }
     }
 }
@@ -63,7 +85,94 @@ pub struct ForceInput<const D: usize> {
     pub inv_sigma2: Real,
 }
 
+/// The `f32` pass's record of one particle, 32 bytes in 3D (and 2D): half a cache line, so the
+/// gathers of the pair loop move half the bytes of [`ForceInput`].
+///
+/// - `x`: the position in fixed point, x = origin + q·x (mod 2³² q), a 32-bit integer per axis
+///   (see [`Frame32`]): the difference of two neighbours is exact in wrapping integer
+///   arithmetic wherever they sit in the domain, so r_ij carries the f64 position's precision to
+///   q (2⁻²⁹ cut-offs) and then `f32`'s relative 6·10⁻⁸ of r_ij itself, independent of the
+///   domain's size (an `f32` position in absolute coordinates would lose |x|/r_ij times more).
+/// - `v`, `p`, `i`: the velocity, and p/σ² and 1/σ² times the frame's σ_s² (so they are of
+///   order p and one, far from `f32`'s under- and overflow at any dx).
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+pub struct ForceInput32<const D: usize> {
+    pub x: [i32; D],
+    pub v: [f32; D],
+    pub p: f32,
+    pub i: f32,
+}
+
+/// The scales of the `f32` pass. With r = h r̂, W'/r = K ĝ(r̂) ([`Kernel::grad_shape`]), P =
+/// σ_s² p/σ², I = σ_s² /σ² and η̃ = η/h, the pair force
+/// −(p/σ²_a + p/σ²_b) (W'/r) r + η (1/σ²_a + 1/σ²_b) (W'/r) v
+/// = (K h / σ_s²) ĝ [−(P_a + P_b) r̂ + η̃ (I_a + I_b) v]:
+/// the bracket is evaluated in `f32`, the factor K h / σ_s² applied in `f64`.
+#[derive(Clone, Debug)]
+pub struct Frame32 {
+    /// The origin of the fixed-point positions (any fixed point; the domain's corner).
+    origin: [Real; 3],
+    /// 1/q, q the fixed-point unit: the power of two with 2²⁹ q ≥ the cut-off, so that
+    /// neighbours' differences stay below 2³¹ q (no wrap-around) with a margin of 4.
+    inv_q: Real,
+    /// q/h in `f32`: an integer difference times this is r̂.
+    q_over_h: f32,
+    /// σ_s²: the power of two nearest the squared lattice number density.
+    sigma_scale2: Real,
+    /// η̃ = η/h of every ordered pair of phase slots (the [`pair_viscosity_table`] over h).
+    eta: Vec<f32>,
+    /// K h / σ_s².
+    force_scale: Real,
+}
+
+impl Frame32 {
+    /// The frame of a run with kernel `kernel`, a fixed origin `origin` (the first `D`
+    /// components are used), the lattice number density `sigma_lattice` and the viscosity
+    /// table `eta_pair`.
+    pub fn new<const D: usize, K: Kernel<D>>(
+        kernel: &K,
+        origin: &Vector<D>,
+        sigma_lattice: Real,
+        eta_pair: &[Real],
+    ) -> Self {
+        let h = kernel.h();
+        let q = (kernel.cutoff() / (1u64 << 29) as Real)
+            .log2()
+            .ceil()
+            .exp2();
+        let sigma_scale2 = (2.0 * sigma_lattice.log2()).round().exp2();
+        Frame32 {
+            origin: std::array::from_fn(|d| if d < D { origin[d] } else { 0.0 }),
+            inv_q: 1.0 / q,
+            q_over_h: (q / h) as f32,
+            sigma_scale2,
+            eta: eta_pair.iter().map(|&e| (e / h) as f32).collect(),
+            force_scale: kernel.grad_shape_scale() * h / sigma_scale2,
+        }
+    }
+
+    /// The fixed-point coordinates of `x`: round((x − origin)/q) modulo 2³².
+    #[inline(always)]
+    fn fixed<const D: usize>(&self, x: &Vector<D>) -> [i32; D] {
+        std::array::from_fn(|d| ((x[d] - self.origin[d]) * self.inv_q).round() as i64 as i32)
+    }
+}
+
 impl<const D: usize> ForceFactors<D> {
+    /// Records of `precision`; [`Precision::F32`] needs its `frame`.
+    pub fn with_precision(precision: Precision, frame: Option<Frame32>) -> Self {
+        assert!(
+            precision == Precision::F64 || frame.is_some(),
+            "the f32 force pass needs a frame"
+        );
+        ForceFactors {
+            precision,
+            frame,
+            ..ForceFactors::default()
+        }
+    }
+
     pub fn update(&mut self, pos: &[Vector<D>], vel: &[Vector<D>], sigma: &[Real], p: &[Real]) {
         self.update_from(pos, vel, sigma, p, 0);
     }
@@ -80,28 +189,50 @@ impl<const D: usize> ForceFactors<D> {
         self.p_over_sigma2.truncate(start);
         self.inv_sigma2.truncate(start);
         self.packed.truncate(start);
+        self.packed32.truncate(start);
         for k in start..sigma.len() {
             let inv = 1.0 / (sigma[k] * sigma[k]);
             self.inv_sigma2.push(inv);
             self.p_over_sigma2.push(p[k] * inv);
-            self.packed.push(ForceInput {
-                x: pos[k],
-                v: vel[k],
-                p_over_sigma2: p[k] * inv,
-                inv_sigma2: inv,
-            });
+        }
+        match (self.precision, &self.frame) {
+            (Precision::F64, _) => {
+                for k in start..sigma.len() {
+                    self.packed.push(ForceInput {
+                        x: pos[k],
+                        v: vel[k],
+                        p_over_sigma2: self.p_over_sigma2[k],
+                        inv_sigma2: self.inv_sigma2[k],
+                    });
+                }
+            }
+            (Precision::F32, Some(frame)) => {
+                let s2 = frame.sigma_scale2;
+                for k in start..sigma.len() {
+                    self.packed32.push(ForceInput32 {
+                        x: frame.fixed(&pos[k]),
+                        v: std::array::from_fn(|d| vel[k][d] as f32),
+                        p: (self.p_over_sigma2[k] * s2) as f32,
+                        i: (self.inv_sigma2[k] * s2) as f32,
+                    });
+                }
+            }
+            (Precision::F32, None) => unreachable!("the f32 force pass needs a frame"),
         }
     }
 }
 
 /// Add the pair forces of `fluid` to `force` pair by pair in list order: the slow, obviously
 /// correct twin of [`add_pair_forces`] (and the step's slow twin,
-/// [`crate::sim::Simulation::whole_list_passes`]).
+/// [`crate::sim::Simulation::whole_list_passes`]). It reads the positions, velocities and the
+/// `f64` factors directly, at either [`Precision`], so it is the `f64` reference of both.
 #[allow(clippy::too_many_arguments)]
 pub fn pair_forces<const D: usize, K: Kernel<D>>(
     kernel: &K,
     fluid: &[[u32; 2]],
     symmetric: bool,
+    pos: &[Vector<D>],
+    vel: &[Vector<D>],
     phase: &[u8],
     n_phases: usize,
     eta_pair: &[Real],
@@ -109,13 +240,18 @@ pub fn pair_forces<const D: usize, K: Kernel<D>>(
     gradient_scale: Real,
     force: &mut [Vector<D>],
 ) {
+    let record = |k: usize| ForceInput {
+        x: pos[k],
+        v: vel[k],
+        p_over_sigma2: factors.p_over_sigma2[k],
+        inv_sigma2: factors.inv_sigma2[k],
+    };
     for &[i, j] in fluid {
         let (i, j) = (i as usize, j as usize);
-        let (a, b) = (&factors.packed[i], &factors.packed[j]);
         let f = pair_force(
             kernel,
-            a,
-            b,
+            &record(i),
+            &record(j),
             eta_pair[phase[i] as usize * n_phases + phase[j] as usize],
         );
         let f: Vector<D> = std::array::from_fn(|d| f[d] * gradient_scale);
@@ -149,7 +285,8 @@ fn pair_force<const D: usize, K: Kernel<D>>(
 
 /// Add the pressure and viscous forces of the pairs `range` of `pairs.fluid` to `force` (a
 /// parallel step adds its interior pairs while the ghost refresh flies, then the boundary
-/// pairs, [`crate::sim`]). Positions, velocities and factors come from `factors.packed`.
+/// pairs, [`crate::sim`]). Positions, velocities and factors come from `factors.packed`, or at
+/// [`Precision::F32`] from `factors.packed32` ([`pair_loop32`]; `eta_pair` is then the frame's).
 ///
 /// The list is walked by runs of one first particle i ([`PairList::runs_in`]): i's record,
 /// its row of the viscosity table and `force[i]` stay in registers over the run (`force[i]`
@@ -168,6 +305,25 @@ pub fn add_pair_forces<const D: usize, K: Kernel<D>>(
     gradient_scale: Real,
     force: &mut [Vector<D>],
 ) {
+    if let (Precision::F32, Some(frame)) = (factors.precision, &factors.frame) {
+        let pair_loop = if pairs.symmetric {
+            pair_loop32::<D, K, true>
+        } else {
+            pair_loop32::<D, K, false>
+        };
+        pair_loop(
+            kernel,
+            pairs,
+            range,
+            phase,
+            n_phases,
+            frame,
+            &factors.packed32,
+            gradient_scale,
+            force,
+        );
+        return;
+    }
     // The symmetry is a const parameter so each loop body is compiled without the branch.
     let pair_loop = if pairs.symmetric {
         pair_loop::<D, K, true>
@@ -208,6 +364,55 @@ fn pair_loop<const D: usize, K: Kernel<D>, const SYMMETRIC: bool>(
             let j = j as usize;
             let f = pair_force(kernel, &a, &packed[j], eta_row[phase[j] as usize]);
             let f: Vector<D> = std::array::from_fn(|d| f[d] * gradient_scale);
+            for d in 0..D {
+                sum[d] += f[d];
+            }
+            if SYMMETRIC {
+                for d in 0..D {
+                    force[j][d] -= f[d];
+                }
+            }
+        }
+        force[i] = sum;
+    }
+}
+
+/// The `f32` twin of [`pair_loop`] ([`Precision::F32`]): the same runs and order, each pair's
+/// bracket of [`Frame32`] in `f32` from the 32-byte records, converted to `f64` and scaled
+/// there, so the sums over the pairs (`force`) accumulate in `f64`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn pair_loop32<const D: usize, K: Kernel<D>, const SYMMETRIC: bool>(
+    kernel: &K,
+    pairs: &PairList,
+    range: std::ops::Range<usize>,
+    phase: &[u8],
+    n_phases: usize,
+    frame: &Frame32,
+    packed: &[ForceInput32<D>],
+    gradient_scale: Real,
+    force: &mut [Vector<D>],
+) {
+    let scale = frame.force_scale * gradient_scale;
+    let q_over_h = frame.q_over_h;
+    for (i, run) in pairs.runs_in(range) {
+        let a = packed[i];
+        let eta_row = &frame.eta[phase[i] as usize * n_phases..][..n_phases];
+        let mut sum = force[i];
+        for &[_, j] in run {
+            let j = j as usize;
+            let b = &packed[j];
+            let r: [f32; D] =
+                std::array::from_fn(|d| a.x[d].wrapping_sub(b.x[d]) as f32 * q_over_h);
+            let mut r2 = 0.0f32;
+            for d in 0..D {
+                r2 += r[d] * r[d];
+            }
+            let g = kernel.grad_shape(r2.sqrt());
+            let pt = -(a.p + b.p) * g;
+            let vt = eta_row[phase[j] as usize] * (a.i + b.i) * g;
+            let f: Vector<D> =
+                std::array::from_fn(|d| (pt * r[d] + vt * (a.v[d] - b.v[d])) as Real * scale);
             for d in 0..D {
                 sum[d] += f[d];
             }

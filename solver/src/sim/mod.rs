@@ -50,7 +50,8 @@ use crate::pairs::{
 use crate::particles::{Particles, PhaseTable};
 use crate::physics::eos::{density_and_pressure, tait_table, Tait};
 use crate::physics::forces::{
-    accelerations, add_pair_forces, pair_forces, pair_viscosity_table, ForceFactors,
+    accelerations, add_pair_forces, pair_forces, pair_viscosity_table, ForceFactors, Frame32,
+    Precision,
 };
 use crate::physics::forcing::Forcing;
 use crate::physics::open_boundaries::PermeableBoundaries;
@@ -60,12 +61,15 @@ use crate::physics::timestep::{time_step, Limit, TimeStepFactors};
 use crate::physics::walls::{wall_boundary, WallSums};
 use crate::physics::PhysicsParams;
 
-/// The data-structure switches of the paper (each measurable by the benchmark).
+/// The data-structure switches of the paper (each measurable by the benchmark), and the
+/// arithmetic of the force pass.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Switches {
     pub sorted: bool,
     pub pairs: PairOrder,
     pub symmetric: bool,
+    /// The pressure and viscous pair-force pass in `f64` or `f32` ([`Precision`]).
+    pub precision: Precision,
 }
 
 impl Default for Switches {
@@ -74,6 +78,7 @@ impl Default for Switches {
             sorted: true,
             pairs: PairOrder::CubeCentred,
             symmetric: true,
+            precision: Precision::F64,
         }
     }
 }
@@ -398,6 +403,17 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let halo_base = self.comm.halo_start(parts);
         let (kernel, n_phases, eta) = (&self.kernel, self.phases.phases.len(), &self.eta_pair);
         let scale = self.physics.gradient_scale;
+        if ws.factors.precision != self.switches.precision {
+            let frame = (self.switches.precision == Precision::F32).then(|| {
+                Frame32::new(
+                    kernel,
+                    &self.grid.domain.lo,
+                    1.0 / self.physics.wall_volume,
+                    eta,
+                )
+            });
+            ws.factors = ForceFactors::with_precision(self.switches.precision, frame);
+        }
         let pairs = &ws.pairs;
         let flat = self.whole_list_passes;
         let add_forces =
@@ -407,6 +423,8 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                         kernel,
                         &pairs.fluid[range],
                         pairs.symmetric,
+                        &parts.pos,
+                        &parts.vel,
                         &parts.phase,
                         n_phases,
                         eta,
