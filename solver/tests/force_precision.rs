@@ -7,7 +7,9 @@
 //! roundings, to first order in u: P, I, η̃ and each velocity component rounded to `f32` once
 //! (u each); P_a + P_b, I_a + I_b and v_a − v_b once more (so the sums err by at most
 //! 2u (|P_a| + |P_b|), 2u (|v_a| + |v_b|) per component, whatever their cancellation); r̂ from
-//! the exact integer difference by a conversion and a product with the rounded q/h (3u);
+//! the exact integer difference of the truncated fixed-point positions (off by at most 2q ≤
+//! 2⁻²⁸ cut-offs, below u r for any r > h/6) by a conversion and a product with the rounded
+//! q/h (4u in all);
 //! q = |r̂| through D products, D − 1 sums and a square root (at most 4.5u more); t = 1 − q/2
 //! errs by at most u + (q/2)(7.5u) ≤ 8.5u absolutely, so t³ (two products) by at most
 //! 3 t² (8.5u) + 2u t³ ≤ 28u t²; the products pt r̂ and vt v and their sum, 4u. So every
@@ -20,14 +22,15 @@
 //! 2⁻⁵² (|a| + 2|g|), which is all that remains where the pair forces vanish.
 //!
 //! **Over N steps.** Each kick–drift–kick step adds at most Δt A to a velocity and Δt times the
-//! velocity difference to a position; the two runs also respond to each other's differences
-//! (the trajectories drift apart), which over the N = 20 steps of these tests a factor 2 covers
-//! (the acoustic response of an error grows by at most 1 + ω Δt per step with ω Δt ≤ CFL
-//! 0.25·π, but the random-sign roundings of different steps do not add coherently). So
-//! |δv| ≤ B_v = 2 Σ_k Δt_k A_k and |δx| ≤ B_x = Σ_k Δt_k B_v,k, with A_k the largest A_i of
-//! step k (the velocities of M taken as the end-of-step ones plus Δt |a|, which covers the
-//! half-step velocities the pass used; Δt itself differs between the runs by the relative
-//! velocity difference over the sound speed, a contribution far below these). The density is a kernel sum over the positions, so
+//! velocity difference to a position. The two runs also respond to each other's differences:
+//! run below its CFL limit the scheme carries an acoustic error without amplifying it, while
+//! neighbouring trajectories separate at most at the rate of the velocity gradient, λ = max
+//! |v_a − v_b| / r_ab over the pairs. So an error made at step k has grown by at most
+//! G = exp(Σ_k λ_k Δt_k) by step N, and |δv| ≤ B_v = G Σ_k Δt_k A_k, |δx| ≤ B_x = Σ_k Δt_k B_v,k,
+//! with A_k the largest A_i of step k (the velocities of M taken as the end-of-step ones plus
+//! Δt |a|, which covers the half-step velocities the pass used; Δt itself differs between the
+//! runs by the relative velocity difference over the sound speed, a contribution far below
+//! these). The density is a kernel sum over the positions, so
 //! |δρ_i|/ρ_i ≤ 2 B_x Σ_b |W'(r_ib)| / σ_i.
 //!
 //! The bounds are first-order worst cases, so the differences measured fall well below them;
@@ -47,8 +50,6 @@ use std::path::Path;
 const U: Real = f32::EPSILON as Real / 2.0;
 /// The roundings of one pair force, in units of u (module doc).
 const PAIR_ROUNDINGS: Real = 40.0;
-/// The trajectories' mutual response over the steps of these tests (module doc).
-const RESPONSE: Real = 2.0;
 const STEPS: usize = 20;
 
 fn start<const D: usize>(case: &Case, precision: Precision) -> Simulation<D, Wendland> {
@@ -60,9 +61,9 @@ fn start<const D: usize>(case: &Case, precision: Precision) -> Simulation<D, Wen
 }
 
 /// Per owned fluid particle: the bound A_i of its acceleration difference (module doc), and
-/// Σ_b |W'(r_ib)| / σ_i. Brute force over the particles and ghosts of the last force pass;
-/// `dt` is the step just taken (0 at the initial update).
-fn bounds<const D: usize>(sim: &Simulation<D, Wendland>, dt: Real) -> (Vec<Real>, Vec<Real>) {
+/// Σ_b |W'(r_ib)| / σ_i; and λ, the largest |v_a − v_b| / r_ab. Brute force over the particles
+/// and ghosts of the last force pass; `dt` is the step just taken (0 at the initial update).
+fn bounds<const D: usize>(sim: &Simulation<D, Wendland>, dt: Real) -> (Vec<Real>, Vec<Real>, Real) {
     let k = &sim.kernel;
     let (h, cutoff) = (Kernel::<D>::h(k), Kernel::<D>::cutoff(k));
     let scale = (sim.physics.gradient_scale * Kernel::<D>::grad_shape_scale(k)).abs();
@@ -77,6 +78,7 @@ fn bounds<const D: usize>(sim: &Simulation<D, Wendland>, dt: Real) -> (Vec<Real>
     let speed = |b: usize| norm(&p.vel[b]) + dt * norm(&p.acc[b]);
     let mut acc_bound = vec![0.0; p.n_real];
     let mut slope = vec![0.0; p.n_real];
+    let mut lambda: Real = 0.0;
     for a in 0..p.n_real {
         if !sim.phases.get(p.phase[a]).is_fluid() {
             continue;
@@ -103,13 +105,14 @@ fn bounds<const D: usize>(sim: &Simulation<D, Wendland>, dt: Real) -> (Vec<Real>
                 * t
                 * ((ps_a.abs() + ps_b.abs()) * r + eta * (is_a + is_b) * (speed(a) + speed(b)));
             w += (Kernel::<D>::grad_factor(k, r) * r).abs();
+            lambda = lambda.max(difference(&p.vel[a], &p.vel[b]) / r);
         }
         // Plus the f64 rounding of a = F/m + g (|F/m| ≤ |a| + |g|).
         acc_bound[a] =
             PAIR_ROUNDINGS * U * m / p.mass[a] + Real::EPSILON * (norm(&p.acc[a]) + 2.0 * g);
         slope[a] = w / p.sigma[a];
     }
-    (acc_bound, slope)
+    (acc_bound, slope, lambda)
 }
 
 fn difference<const D: usize>(a: &Vector<D>, b: &Vector<D>) -> Real {
@@ -137,7 +140,7 @@ fn compare<const D: usize>(name: &str, case: Case) -> [Real; 4] {
             .collect::<Vec<_>>()
     };
     let mut worst = [0.0; 4];
-    let (acc_bound, _) = bounds(&wide, 0.0);
+    let (acc_bound, _, _) = bounds(&wide, 0.0);
     let mut differs = false;
     for (i, j) in partner(&wide, &narrow) {
         let da = difference(&wide.parts.acc[i], &narrow.parts.acc[j]);
@@ -150,17 +153,19 @@ fn compare<const D: usize>(name: &str, case: Case) -> [Real; 4] {
         worst[0] = Real::max(worst[0], da / acc_bound[i]);
     }
     assert!(differs, "{name}: the f32 pass gave the f64 accelerations");
-    let (mut bound_v, mut bound_x) = (0.0, 0.0);
+    let (mut kicks, mut growth, mut bound_v, mut bound_x) = (0.0, 0.0, 0.0, 0.0);
     for step in 1..=STEPS {
         let dt = wide.step().unwrap().dt;
         narrow.step().unwrap();
-        let (acc_bound, slope) = bounds(&wide, dt);
+        let (acc_bound, slope, lambda) = bounds(&wide, dt);
         let pairs = partner(&wide, &narrow);
         let largest = pairs
             .iter()
             .map(|&(i, _)| acc_bound[i])
             .fold(0.0, Real::max);
-        bound_v += RESPONSE * dt * largest;
+        kicks += dt * largest;
+        growth += lambda * dt;
+        bound_v = Real::exp(growth) * kicks;
         bound_x += dt * bound_v;
         let (w, f) = (&wide.parts, &narrow.parts);
         for (i, j) in pairs {
@@ -180,8 +185,12 @@ fn compare<const D: usize>(name: &str, case: Case) -> [Real; 4] {
     }
     println!(
         "{name}: largest difference / bound: a {:.2e}, v {:.2e}, x {:.2e}, ρ {:.2e} \
-         (after {STEPS} steps: B_v {bound_v:.2e}, B_x {bound_x:.2e})",
-        worst[0], worst[1], worst[2], worst[3]
+         (after {STEPS} steps: B_v {bound_v:.2e}, B_x {bound_x:.2e}, G {:.2})",
+        worst[0],
+        worst[1],
+        worst[2],
+        worst[3],
+        Real::exp(growth)
     );
     worst
 }

@@ -88,10 +88,10 @@ pub struct ForceInput<const D: usize> {
 /// The `f32` pass's record of one particle, 32 bytes in 3D (and 2D): half a cache line, so the
 /// gathers of the pair loop move half the bytes of [`ForceInput`].
 ///
-/// - `x`: the position in fixed point, x = origin + q·x (mod 2³² q), a 32-bit integer per axis
-///   (see [`Frame32`]): the difference of two neighbours is exact in wrapping integer
+/// - `x`: the position in fixed point, x ≈ origin + q·x (mod 2³² q, within q), a 32-bit integer
+///   per axis (see [`Frame32`]): the difference of two neighbours is exact in wrapping integer
 ///   arithmetic wherever they sit in the domain, so r_ij carries the f64 position's precision to
-///   q (2⁻²⁹ cut-offs) and then `f32`'s relative 6·10⁻⁸ of r_ij itself, independent of the
+///   2q (2⁻²⁸ cut-offs) and then `f32`'s relative 6·10⁻⁸ of r_ij itself, independent of the
 ///   domain's size (an `f32` position in absolute coordinates would lose |x|/r_ij times more).
 /// - `v`, `p`, `i`: the velocity, and p/σ² and 1/σ² times the frame's σ_s² (so they are of
 ///   order p and one, far from `f32`'s under- and overflow at any dx).
@@ -152,10 +152,11 @@ impl Frame32 {
         }
     }
 
-    /// The fixed-point coordinates of `x`: round((x − origin)/q) modulo 2³².
+    /// The fixed-point coordinates of `x`: (x − origin)/q truncated to an integer, modulo 2³²
+    /// (within q of the position; truncation is one instruction, rounding a library call).
     #[inline(always)]
     fn fixed<const D: usize>(&self, x: &Vector<D>) -> [i32; D] {
-        std::array::from_fn(|d| ((x[d] - self.origin[d]) * self.inv_q).round() as i64 as i32)
+        std::array::from_fn(|d| ((x[d] - self.origin[d]) * self.inv_q) as i64 as i32)
     }
 }
 
