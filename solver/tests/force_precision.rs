@@ -184,8 +184,9 @@ fn compare<const D: usize>(name: &str, case: Case) -> [Real; 4] {
         }
     }
     println!(
-        "{name}: largest difference / bound: a {:.2e}, v {:.2e}, x {:.2e}, ρ {:.2e} \
+        "{name} ({} pairs): largest difference / bound: a {:.2e}, v {:.2e}, x {:.2e}, ρ {:.2e} \
          (after {STEPS} steps: B_v {bound_v:.2e}, B_x {bound_x:.2e}, G {:.2})",
+        wide.pair_count(),
         worst[0],
         worst[1],
         worst[2],
@@ -207,6 +208,14 @@ fn dam_break_2d_f32_forces_stay_within_their_rounding() {
 #[test]
 fn periodic_box_3d_f32_forces_stay_within_their_rounding() {
     compare::<3>("box 3D", sample("periodic-box-3d", Some(0.0625)).unwrap());
+}
+
+/// The same box with each pair evaluated from both sides (the loop without the ± update).
+#[test]
+fn non_symmetric_periodic_box_3d_f32_forces_stay_within_their_rounding() {
+    let mut case = sample("periodic-box-3d", Some(0.0625)).unwrap();
+    case.numerics.symmetric = false;
+    compare::<3>("box 3D, non-symmetric", case);
 }
 
 /// The oscillating droplet at dx = 0.025: two phases and surface tension (the surface-tension

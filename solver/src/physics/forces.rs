@@ -287,7 +287,8 @@ fn pair_force<const D: usize, K: Kernel<D>>(
 /// Add the pressure and viscous forces of the pairs `range` of `pairs.fluid` to `force` (a
 /// parallel step adds its interior pairs while the ghost refresh flies, then the boundary
 /// pairs, [`crate::sim`]). Positions, velocities and factors come from `factors.packed`, or at
-/// [`Precision::F32`] from `factors.packed32` ([`pair_loop32`]; `eta_pair` is then the frame's).
+/// [`Precision::F32`] from `factors.packed32` in `f32` arithmetic, with the viscosity table
+/// of the [`Frame32`] in place of `eta_pair`.
 ///
 /// The list is walked by runs of one first particle i ([`PairList::runs_in`]): i's record,
 /// its row of the viscosity table and `force[i]` stay in registers over the run (`force[i]`
