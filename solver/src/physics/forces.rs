@@ -88,8 +88,8 @@ pub struct ForceInput<const D: usize> {
 /// The `f32` pass's record of one particle, 32 bytes in 3D (and 2D): half a cache line, so the
 /// gathers of the pair loop move half the bytes of [`ForceInput`].
 ///
-/// - `x`: the position in fixed point, x ≈ origin + q·x (mod 2³² q, within q), a 32-bit integer
-///   per axis (see [`Frame32`]): the difference of two neighbours is exact in wrapping integer
+/// - `x`: the position in fixed point, a 32-bit integer k per axis with position ≈ origin + q k
+///   (mod 2³² q, within q; see [`Frame32`]): the difference of two neighbours is exact in wrapping integer
 ///   arithmetic wherever they sit in the domain, so r_ij carries the f64 position's precision to
 ///   2q (2⁻²⁸ cut-offs) and then `f32`'s relative 6·10⁻⁸ of r_ij itself, independent of the
 ///   domain's size (an `f32` position in absolute coordinates would lose |x|/r_ij times more).
