@@ -86,7 +86,6 @@ const METADATA_MARGIN: u64 = 64 << 10;
 /// An H5Part file being written: a whole file ([`Writer::create`]) or a series
 /// ([`Writer::open_series`]); see the module documentation.
 pub struct Writer {
-    path: PathBuf,
     layout: Layout,
 }
 
@@ -142,10 +141,26 @@ fn open_for_space(at: &Path, path: &Path) -> Result<std::fs::File> {
 fn temp_name(path: &Path) -> PathBuf {
     static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let mut name = temp_prefix(path);
+    name.push(format!("{}-{n}", std::process::id()));
+    path.with_file_name(name)
+}
+
+/// What every [`temp_name`] of `path` begins with.
+fn temp_prefix(path: &Path) -> std::ffi::OsString {
     let mut name = std::ffi::OsString::from(".");
     name.push(path.file_name().unwrap_or_default());
-    name.push(format!("{TEMP_MARK}{}-{n}", std::process::id()));
-    path.with_file_name(name)
+    name.push(TEMP_MARK);
+    name
+}
+
+/// Move the finished file `temp` to `path`.
+fn rename_into_place(temp: &Path, path: &Path) -> Result<()> {
+    std::fs::rename(temp, path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        context: format!("rename {} into place", temp.display()),
+        source,
+    })
 }
 
 const TEMP_MARK: &str = ".tmp-";
@@ -178,12 +193,7 @@ pub fn remove_series(path: &Path) -> std::io::Result<()> {
 /// files, and step files the index does not name (renamed into place, the index not yet).
 /// Best effort: a stray left behind is unused space, never a wrong step.
 fn remove_strays(index: &SeriesIndex) {
-    let temp_of_index = {
-        let mut t = std::ffi::OsString::from(".");
-        t.push(index.path.file_name().unwrap_or_default());
-        t.push(TEMP_MARK);
-        t.to_string_lossy().into_owned()
-    };
+    let temp_of_index = temp_prefix(&index.path).to_string_lossy().into_owned();
     let parent = match index.path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -217,10 +227,8 @@ impl Writer {
     /// [`Writer::finish`]. Dropped without `finish`, the temporary file is removed and nothing
     /// appears under `path`.
     pub fn create(path: impl AsRef<Path>, options: WriterOptions) -> Result<Writer> {
-        let path = path.as_ref();
         Ok(Writer {
-            path: path.to_path_buf(),
-            layout: Layout::Whole(FileWriter::create(path, options)?),
+            layout: Layout::Whole(FileWriter::create(path.as_ref(), options)?),
         })
     }
 
@@ -252,7 +260,6 @@ impl Writer {
         }
         remove_strays(&index);
         Ok(Writer {
-            path: path.to_path_buf(),
             layout: Layout::Series(Box::new(Series {
                 index,
                 options,
@@ -263,7 +270,10 @@ impl Writer {
 
     /// The path the file (a series' index) has or will have when complete.
     pub fn path(&self) -> &Path {
-        &self.path
+        match &self.layout {
+            Layout::Whole(file) => &file.path,
+            Layout::Series(series) => &series.index.path,
+        }
     }
 
     /// Set a file attribute (replacing one of the same name).
@@ -312,7 +322,6 @@ impl Writer {
                 let (kept, removed): (Vec<_>, Vec<_>) =
                     index.steps.drain(..).partition(|s| s.0 <= last_kept);
                 index.steps = kept;
-                index.unpublished = true;
                 index.publish()?;
                 // Unnamed by the index now; a kill before they are gone leaves strays.
                 let dir = steps_dir(&index.path);
@@ -339,11 +348,11 @@ impl Writer {
             Layout::Series(series) => {
                 if series.index.steps.iter().any(|s| s.0 == index) {
                     return Err(Error::Usage {
-                        path: self.path.clone(),
+                        path: series.index.path.clone(),
                         message: format!("step `{}` already exists", step_group_name(index)),
                     });
                 }
-                let dir = steps_dir(&self.path);
+                let dir = steps_dir(&series.index.path);
                 std::fs::create_dir_all(&dir).map_err(|source| Error::Io {
                     path: dir.clone(),
                     context: "create the directory of the step files".into(),
@@ -451,7 +460,6 @@ impl SeriesIndex {
         std::fs::hard_link(path, &whole)
             .map_err(|e| io(&format!("link {} here", path.display()), e))?;
         self.steps = inside.into_iter().map(|i| (i, name.clone())).collect();
-        self.unpublished = true;
         self.publish()
     }
 
@@ -459,13 +467,9 @@ impl SeriesIndex {
     /// disk is always a whole one.
     fn publish(&mut self) -> Result<()> {
         let temp = temp_name(&self.path);
-        let result = self.write_to(&temp).and_then(|()| {
-            std::fs::rename(&temp, &self.path).map_err(|source| Error::Io {
-                path: self.path.clone(),
-                context: format!("rename {} into place", temp.display()),
-                source,
-            })
-        });
+        let result = self
+            .write_to(&temp)
+            .and_then(|()| rename_into_place(&temp, &self.path));
         if result.is_err() {
             let _ = std::fs::remove_file(&temp);
         }
@@ -579,14 +583,10 @@ impl FileWriter {
         };
         file.flush().at(&self.path, || "flush".into())?;
         file.close().at(&self.path, || "close".into())?;
-        if let Some(temp) = self.temp.take() {
-            std::fs::rename(&temp, &self.path).map_err(|source| Error::Io {
-                path: self.path.clone(),
-                context: format!("rename {} into place", temp.display()),
-                source,
-            })?;
+        match self.temp.take() {
+            Some(temp) => rename_into_place(&temp, &self.path),
+            None => Ok(()),
         }
-        Ok(())
     }
 }
 
@@ -755,7 +755,6 @@ impl StepWriter<'_> {
                 writer.close()?;
                 let at = series.steps.partition_point(|s| s.0 < index);
                 series.steps.insert(at, (index, step_file_name(index)));
-                series.unpublished = true;
                 series.publish()
             }
         }
