@@ -65,6 +65,11 @@ pub enum Command {
         /// Replace the case's output already in --out (refused without it).
         #[arg(long)]
         overwrite: bool,
+        /// Threads per rank for the pair build and the force pass (default: RAYON_NUM_THREADS,
+        /// else the node's cores shared among the job's ranks on it). Results are bitwise the
+        /// same on any number of threads.
+        #[arg(long, value_parser = sph_cli::positive::<usize>)]
+        threads: Option<usize>,
     },
     /// Split a stored step into the per-rank pieces of a run on --ranks ranks (the solver's own
     /// decomposition; streamed), with their manifest: `run --restart OUT --from-step STEP`
@@ -126,6 +131,26 @@ fn refuse_old_output(dir: &std::path::Path, name: &str, overwrite: bool) -> Resu
     )))
 }
 
+/// The threads of this rank's rayon pool: `requested`, else `RAYON_NUM_THREADS` (rayon's own
+/// default), else the node's cores divided among the ranks of `world` on it (rounded down, at
+/// least one), so that a job of one rank per core runs one thread per rank.
+fn set_threads(requested: Option<usize>, world: &mpi::topology::SimpleCommunicator) -> Result<()> {
+    let node_ranks = world.split_shared(world.rank()).size().max(1) as usize;
+    let threads = match requested {
+        Some(n) => n,
+        None if std::env::var_os("RAYON_NUM_THREADS").is_some() => return Ok(()),
+        None => {
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            (cores / node_ranks).max(1)
+        }
+    };
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global()
+        .context("cannot start the threads of the run")?;
+    Ok(())
+}
+
 /// Run one command on the ranks of `world` (a singleton without mpirun); the exit code of a
 /// run that a signal stopped is the shell's for that signal (130 for SIGINT, 143 for SIGTERM).
 pub fn run(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<ExitCode> {
@@ -154,7 +179,9 @@ pub fn run(cli: Cli, world: &mpi::topology::SimpleCommunicator) -> Result<ExitCo
             restart,
             from_step,
             overwrite,
+            threads,
         } => {
+            set_threads(threads, world)?;
             let case = case.as_ref().map(load).transpose()?;
             let start = match (&restart, from_step) {
                 (Some(dir), Some(n)) => Start::Restart {

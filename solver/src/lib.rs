@@ -6,7 +6,9 @@
 //!
 //! Layers, bottom up (a module uses only those before it):
 //! - [`math`] (the `Real` type and `D`-vectors, the crate's numeric seam), [`kernel`]
-//!   (kernels as type parameters), [`particles`] (SoA state, phase table);
+//!   (kernels as type parameters), [`particles`] (SoA state, phase table), [`threads`] (the
+//!   shapes of parallel work on the rank's rayon pool) and [`disjoint`] (the one seam through
+//!   which threads write to a shared array);
 //! - [`case`]: the case file as typed specs (geometry, phases, physics keys, inlets and
 //!   outlets, forcing, the `[parallel]` section) and the lattice as a stream of slabs
 //!   ([`case::lattice`]); no runtime state;
@@ -40,6 +42,7 @@ pub mod case;
 pub mod cells;
 pub mod cli;
 pub mod comm;
+pub mod disjoint;
 pub mod dispatch;
 pub mod driver;
 pub mod grid;
@@ -55,3 +58,4 @@ pub mod sim;
 pub mod streamed_init;
 #[cfg(any(test, feature = "testing"))]
 pub mod testing;
+pub mod threads;

@@ -20,6 +20,10 @@
 //!   candidate range are computed in a loop of their own, which vectorizes, before the
 //!   branch-free compaction; the trimming of a row's ends is two comparisons per end.
 //!
+//! - On threads the default build runs in slabs along the last axis ([`build_pairs_on_slabs`],
+//!   module `slabs`): the same list, in the same order, built by one task per chunk of slabs,
+//!   with the slabs and chunks recorded for the passes ([`PairList::chunk_tasks`]).
+//!
 //! Two lists come out: `fluid` (pairs with at least one owned fluid particle: density and forces)
 //! and `wall` (`[wall, fluid]` with an owned wall particle: the wall boundary condition).
 //! Ghost–ghost and wall–wall pairs are never stored. The fluid list comes in runs of one first
@@ -32,13 +36,17 @@ use crate::grid::{full_stencil, half_stencil, Grid};
 use crate::kernel::Kernel;
 use crate::math::{norm2, sub, Real, Vector};
 use crate::particles::{Particles, PhaseTable};
+use crate::threads::for_each_block;
 
 mod cell_pairs;
 mod half_cells;
 mod interface;
+mod slabs;
 
 use half_cells::{FineGrid, Row};
 pub use interface::{CrossPhaseSink, InterfacePairs};
+use slabs::SlabPart;
+pub use slabs::{build_pairs_on_slabs, MAX_CHUNKS};
 
 /// Per-particle role bits used while building pairs.
 pub const OWNED_FLUID: u8 = 1;
@@ -70,9 +78,60 @@ pub struct PairList {
     /// first particle's data and sums in registers. A list made any other way gets them from
     /// [`PairList::index_runs`].
     pub runs: Vec<[u32; 2]>,
+    /// The slabs of a build on threads ([`build_pairs_on_slabs`]): the index in `runs` of each
+    /// slab's first run, then one past the last slab's; empty for the other builds. The pairs
+    /// of the slabs come first in `fluid` (a boundary build may append more).
+    pub slabs: Vec<u32>,
+    /// The chunks of those slabs: the first slab of each, then the slab count (see
+    /// [`build_pairs_on_slabs`]); empty for the other builds.
+    pub chunks: Vec<u32>,
 }
 
 impl PairList {
+    /// Offset in `fluid` of run `k` (the end of the list for `k = runs.len()`).
+    fn run_start_offset(&self, k: usize) -> usize {
+        self.runs.get(k).map_or(self.fluid.len(), |r| r[1] as usize)
+    }
+
+    /// Number of slabs of a build on threads (0 for the other builds).
+    pub fn slab_count(&self) -> usize {
+        self.slabs.len().saturating_sub(1)
+    }
+
+    /// The pairs of slab `s` in `fluid`: they touch particles of slabs s and s + 1 only.
+    pub fn slab_range(&self, s: usize) -> std::ops::Range<usize> {
+        self.run_start_offset(self.slabs[s] as usize)
+            ..self.run_start_offset(self.slabs[s + 1] as usize)
+    }
+
+    /// The pairs of the tasks of `phase` of a build on threads, a task per chunk: 0, each chunk
+    /// without its last slab; 1, the last slab of each chunk. The tasks of one phase touch
+    /// disjoint particles.
+    pub fn chunk_tasks(
+        &self,
+        phase: usize,
+    ) -> impl ExactSizeIterator<Item = std::ops::Range<usize>> + '_ {
+        let chunks = self.chunks.len().saturating_sub(1);
+        (0..chunks).map(move |c| {
+            let last = self.chunks[c + 1] as usize - 1;
+            let (a, b) = if phase == 0 {
+                (self.chunks[c] as usize, last)
+            } else {
+                (last, last + 1)
+            };
+            self.run_start_offset(self.slabs[a] as usize)
+                ..self.run_start_offset(self.slabs[b] as usize)
+        })
+    }
+
+    /// The pairs of all slabs: `0..` the end of the last one (empty without slabs).
+    pub fn slabbed(&self) -> std::ops::Range<usize> {
+        match self.slabs.last() {
+            Some(&k) => 0..self.run_start_offset(k as usize),
+            None => 0..0,
+        }
+    }
+
     /// Recompute `runs` from `fluid`: the maximal runs of one first particle.
     pub fn index_runs(&mut self) {
         self.runs.clear();
@@ -420,6 +479,8 @@ pub struct PairScratch<const D: usize> {
     fine_of: Vec<u32>,
     fine_start: Vec<u32>,
     fill: Vec<u32>,
+    /// The per-slab lists and scratch of [`build_pairs_on_slabs`].
+    slabs: Vec<SlabPart<D>>,
 }
 
 impl<const D: usize> Default for PairScratch<D> {
@@ -434,6 +495,7 @@ impl<const D: usize> Default for PairScratch<D> {
             fine_of: Vec::new(),
             fine_start: Vec::new(),
             fill: Vec::new(),
+            slabs: Vec::new(),
         }
     }
 }
@@ -494,6 +556,8 @@ pub fn build_pairs_with<const D: usize, S: PairSink>(
     out.fluid.clear();
     out.wall.clear();
     out.runs.clear();
+    out.slabs.clear();
+    out.chunks.clear();
     out.symmetric = symmetric;
     if order == PairOrder::CubeCentred && symmetric {
         let fine = FineGrid::new(grid);
@@ -510,6 +574,7 @@ pub fn build_pairs_with<const D: usize, S: PairSink>(
             hits: &mut scratch.hits,
         };
         fine.traverse(
+            0..fine.count(),
             &scratch.fine_start,
             &stencils.fine_rows,
             &mut scratch.rows,
@@ -601,9 +666,14 @@ pub fn build_pairs_with<const D: usize, S: PairSink>(
 
 /// Positions and roles of the slots `scratch.order` into the scratch arrays.
 fn gather<const D: usize>(scratch: &mut PairScratch<D>, pos: &[Vector<D>], flags: &[u8]) {
+    let order = &scratch.order;
     for d in 0..D {
-        scratch.xs[d].clear();
-        scratch.xs[d].extend(scratch.order.iter().map(|&i| pos[i as usize][d]));
+        scratch.xs[d].resize(order.len(), 0.0);
+        for_each_block(&mut scratch.xs[d], |k0, block| {
+            for (x, &i) in block.iter_mut().zip(&order[k0..]) {
+                *x = pos[i as usize][d];
+            }
+        });
     }
     scratch.flags.clear();
     scratch

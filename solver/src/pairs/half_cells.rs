@@ -49,7 +49,7 @@ impl<const D: usize> FineGrid<D> {
         }
     }
 
-    fn count(&self) -> usize {
+    pub(super) fn count(&self) -> usize {
         self.dims.iter().product()
     }
 
@@ -96,12 +96,26 @@ impl<const D: usize> FineGrid<D> {
         }
     }
 
+    /// Slabs of the threaded build ([`super::slabs`]): one grid cell (two half cells) thick
+    /// along the last axis, halo cells included.
+    pub(super) fn slab_count(&self) -> usize {
+        self.dims[D - 1] / 2
+    }
+
+    /// The half cells of slab `s`, a range of linear indices (the last axis is the slowest).
+    pub(super) fn slab_cells(&self, s: usize) -> std::ops::Range<usize> {
+        let layer = self.strides[D - 1];
+        2 * s * layer..(2 * s + 2) * layer
+    }
+
     fn is_interior(&self, f: &[usize; D]) -> bool {
         (0..D).all(|d| f[d] >= 2 && f[d] <= self.last_interior[d])
     }
 
-    /// Every pair of slots in half cells at most 2 apart per axis, once, except pairs of two
-    /// halo particles (ghost–ghost), tested for the cut-off.
+    /// Every pair of slots in half cells at most 2 apart per axis with the first in the half
+    /// cells `cells` (all of them: `0..count()`), once, except pairs of two halo particles
+    /// (ghost–ghost), tested for the cut-off. The second half cell of a pair is never more than
+    /// 2 half cells past the first along the last axis.
     ///
     /// Each particle skips the rows, and trims the ends of the rows, that lie entirely beyond
     /// the cut-off from it (its distance to a row's cells along every axis is known from the
@@ -111,6 +125,7 @@ impl<const D: usize> FineGrid<D> {
     /// of the untrimmed rows.
     pub(super) fn traverse<S: PairSink>(
         &self,
+        cells: std::ops::Range<usize>,
         start: &[u32],
         row_offsets: &[[isize; D]],
         rows: &mut Vec<Row<D>>,
@@ -119,7 +134,7 @@ impl<const D: usize> FineGrid<D> {
         let (dx_last, x_last_in) = (self.dims[0] as isize - 1, self.last_interior[0] as isize);
         let rc2 = b.rc2 * (1.0 + 1e-9);
         let s0 = self.edge[0];
-        for a in 0..self.count() {
+        for a in cells {
             let ra = start[a] as usize..start[a + 1] as usize;
             if ra.is_empty() {
                 continue;

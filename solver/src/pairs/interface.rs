@@ -61,6 +61,13 @@ impl InterfacePairs {
         }
     }
 
+    /// Append the cross-phase pairs of a slab of [`super::build_pairs_on_slabs`], which has
+    /// stored `seen` fluid pairs.
+    pub(super) fn append(&mut self, cross_phase: &[[u32; 2]], seen: usize) {
+        self.cross_phase.extend_from_slice(cross_phase);
+        self.seen += seen;
+    }
+
     /// Panics when the lists were gathered for another pair list (a bug).
     fn check(&self, pairs: &PairList) {
         assert_eq!(

@@ -155,6 +155,66 @@ fn runs_and_interface<const D: usize>(n: usize) {
     }
 }
 
+/// A fully periodic unit box of `n` random particles (gas above, liquid below, a wall band
+/// along x), random velocities and pressures, with its cells, ghosts and role flags.
+struct TwoFluidBox<const D: usize> {
+    phases: PhaseTable,
+    parts: Particles<D>,
+    kernel: Wendland,
+    cutoff: Real,
+    grid: Grid<D>,
+    cells: CellList,
+    flags: Vec<u8>,
+    p: Vec<Real>,
+}
+
+fn two_fluids_and_walls<const D: usize>(n: usize, seed: u64) -> TwoFluidBox<D> {
+    let fluid = |name: &str, kind, viscosity| Phase {
+        name: name.into(),
+        kind,
+        viscosity,
+        ..Phase::unused()
+    };
+    let phases = PhaseTable {
+        phases: vec![
+            Phase::unused(),
+            fluid("gas", PhaseKind::Gas, 1.8e-5),
+            fluid("liquid", PhaseKind::Liquid, 1e-3),
+            fluid("wall", PhaseKind::Wall, 0.0),
+        ],
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut parts = Particles::<D>::default();
+    for k in 0..n {
+        let x: Vector<D> = std::array::from_fn(|_| rng.gen_range(0.0..1.0));
+        let v: Vector<D> = std::array::from_fn(|_| rng.gen_range(-1.0..1.0));
+        let phase = if x[0] < 0.1 {
+            3
+        } else if x[D - 1] < 0.5 {
+            2
+        } else {
+            1
+        };
+        parts.push(x, v, 1.0, phase, k as u64);
+    }
+    let kernel: Wendland = Kernel::<D>::new(0.05);
+    let cutoff = Kernel::<D>::cutoff(&kernel);
+    let (grid, cells, flags) = unit_periodic_box(&mut parts, &phases, cutoff);
+    let p: Vec<Real> = (0..parts.len())
+        .map(|_| rng.gen_range(0.0..100.0))
+        .collect();
+    TwoFluidBox {
+        phases,
+        parts,
+        kernel,
+        cutoff,
+        grid,
+        cells,
+        flags,
+        p,
+    }
+}
+
 /// Cells, periodic ghosts and role flags of `parts` in the fully periodic unit box.
 fn unit_periodic_box<const D: usize>(
     parts: &mut Particles<D>,
@@ -183,40 +243,16 @@ fn cell_pairs_equal_the_half_cell_build_up_to_summation_order() {
 
 fn cell_pairs_equal_half_cells<const D: usize>(n: usize) {
     use crate::physics::forces::{add_pair_forces, pair_viscosity_table, ForceFactors};
-    let fluid = |name: &str, kind, viscosity| Phase {
-        name: name.into(),
-        kind,
-        viscosity,
-        ..Phase::unused()
-    };
-    let phases = PhaseTable {
-        phases: vec![
-            Phase::unused(),
-            fluid("gas", PhaseKind::Gas, 1.8e-5),
-            fluid("liquid", PhaseKind::Liquid, 1e-3),
-            fluid("wall", PhaseKind::Wall, 0.0),
-        ],
-    };
-    let mut rng = ChaCha8Rng::seed_from_u64(11);
-    let mut parts = Particles::<D>::default();
-    for k in 0..n {
-        let x: Vector<D> = std::array::from_fn(|_| rng.gen_range(0.0..1.0));
-        let v: Vector<D> = std::array::from_fn(|_| rng.gen_range(-1.0..1.0));
-        let phase = if x[0] < 0.1 {
-            3
-        } else if x[D - 1] < 0.5 {
-            2
-        } else {
-            1
-        };
-        parts.push(x, v, 1.0, phase, k as u64);
-    }
-    let kernel: Wendland = Kernel::<D>::new(0.05);
-    let cutoff = Kernel::<D>::cutoff(&kernel);
-    let (grid, cells, flags) = unit_periodic_box(&mut parts, &phases, cutoff);
-    let p: Vec<Real> = (0..parts.len())
-        .map(|_| rng.gen_range(0.0..100.0))
-        .collect();
+    let TwoFluidBox {
+        phases,
+        parts,
+        kernel,
+        cutoff,
+        grid,
+        cells,
+        flags,
+        p,
+    } = two_fluids_and_walls::<D>(n, 11);
     let eta = pair_viscosity_table(&phases);
     let build = |order| {
         let mut list = PairList::default();
@@ -283,4 +319,185 @@ fn cell_pairs_equal_half_cells<const D: usize>(n: usize) {
         ds > 0.0 || df > 0.0,
         "same summation order: the test compares nothing"
     );
+}
+
+/// The build on slabs stores exactly the serial build's fluid, wall and cross-phase pairs and
+/// runs; each slab's pairs touch particles of that slab and the next only, and the tasks of one
+/// phase of chunks touch disjoint slabs and together cover the list once; σ and the pair
+/// forces over the slabs agree with the serial ones to 1e-13 of the largest value (summation
+/// order only) and are bitwise the same on 1, 2 and 3 threads (2D and 3D periodic boxes of two
+/// fluids and walls).
+#[test]
+fn slab_build_equals_the_serial_build_on_any_thread_count() {
+    slab_build::<2>(1500);
+    slab_build::<3>(2500);
+}
+
+fn slab_build<const D: usize>(n: usize) {
+    use crate::physics::forces::{
+        add_pair_forces, add_pair_forces_on_slabs, pair_viscosity_table, ForceFactors,
+    };
+    let TwoFluidBox {
+        phases,
+        parts,
+        kernel,
+        cutoff,
+        grid,
+        cells,
+        flags,
+        p,
+    } = two_fluids_and_walls::<D>(n, 17);
+    let eta = pair_viscosity_table(&phases);
+    let n_phases = phases.phases.len();
+    let forces = |list: &PairList, sigma: &[Real], slabs: bool| {
+        let mut factors = ForceFactors::default();
+        factors.update(&parts.pos, &parts.vel, sigma, &p);
+        let mut force = vec![[0.0; D]; parts.len()];
+        let args = (&kernel, list, &parts.phase, n_phases, &eta, &factors);
+        if slabs {
+            add_pair_forces_on_slabs(
+                args.0, args.1, args.2, args.3, args.4, args.5, 1.0, &mut force,
+            );
+        } else {
+            let all = 0..list.fluid.len();
+            add_pair_forces(
+                args.0, args.1, all, args.2, args.3, args.4, args.5, 1.0, &mut force,
+            );
+        }
+        force
+    };
+
+    let mut serial = PairList::default();
+    let mut serial_interface = InterfacePairs::default();
+    serial_interface.start();
+    let mut sigma_serial = vec![Kernel::<D>::w(&kernel, 0.0); parts.len()];
+    build_pairs_with(
+        &mut serial,
+        &mut PairScratch::default(),
+        &parts.pos,
+        &flags,
+        &cells,
+        &grid,
+        &Stencils::default(),
+        cutoff,
+        PairOrder::CubeCentred,
+        true,
+        &mut (
+            DensitySink::<D, Wendland>::new(&kernel, &mut sigma_serial),
+            serial_interface.sink(&parts.phase),
+        ),
+    );
+    let force_serial = forces(&serial, &sigma_serial, false);
+
+    let on_threads = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut list = PairList::default();
+            let mut interface = InterfacePairs::default();
+            interface.start();
+            let mut sigma = vec![Kernel::<D>::w(&kernel, 0.0); parts.len()];
+            build_pairs_on_slabs(
+                &mut list,
+                &mut PairScratch::default(),
+                &parts.pos,
+                &flags,
+                &cells,
+                &grid,
+                &Stencils::default(),
+                &kernel,
+                &mut sigma,
+                Some((&parts.phase, &mut interface)),
+            );
+            let force = forces(&list, &sigma, true);
+            (list, interface, sigma, force)
+        })
+    };
+    let (list, interface, sigma, force) = on_threads(2);
+    assert!(list.slab_count() >= 4 && list.fluid.len() > 5 * parts.n_real);
+    assert_eq!(list.fluid, serial.fluid);
+    assert_eq!(list.wall, serial.wall);
+    assert_eq!(list.runs, serial.runs);
+    assert_eq!(list.slabbed(), 0..list.fluid.len());
+    assert_eq!(
+        interface.cross_phase(&list),
+        serial_interface.cross_phase(&serial)
+    );
+
+    // The slab of every particle: the last-axis grid cell its half cell lies in.
+    let fine = FineGrid::new(&grid);
+    let mut scratch = PairScratch::default();
+    fine.sort(&mut scratch, &parts.pos, &cells, &grid);
+    let layer = (0..D - 1).map(|d| 2 * grid.dims[d]).product::<usize>();
+    let slab_of = |i: usize| scratch.fine_of[i] as usize / layer / 2;
+    for s in 0..list.slab_count() {
+        for &[i, j] in &list.fluid[list.slab_range(s)] {
+            let (a, b) = (slab_of(i as usize), slab_of(j as usize));
+            assert!(
+                a == s && (b == s || b == s + 1),
+                "D = {D}: pair ({i}, {j}) of slab {s} touches slabs {a} and {b}"
+            );
+        }
+    }
+
+    let mut covered = Vec::new();
+    for phase in 0..2 {
+        let tasks: Vec<std::ops::Range<usize>> = list.chunk_tasks(phase).collect();
+        let mut touched: Vec<Vec<usize>> = Vec::new();
+        for range in &tasks {
+            covered.extend(range.clone());
+            let mut slabs: Vec<usize> = list.fluid[range.clone()]
+                .iter()
+                .flat_map(|&[i, j]| [slab_of(i as usize), slab_of(j as usize)])
+                .collect();
+            slabs.sort_unstable();
+            slabs.dedup();
+            touched.push(slabs);
+        }
+        for (a, sa) in touched.iter().enumerate() {
+            for sb in &touched[a + 1..] {
+                assert!(
+                    sa.iter().all(|s| !sb.contains(s)),
+                    "D = {D}: two tasks of phase {phase} touch a slab"
+                );
+            }
+        }
+    }
+    covered.sort_unstable();
+    assert_eq!(covered, (0..list.fluid.len()).collect::<Vec<_>>());
+    assert!(list.chunks.len() > 2, "D = {D}: one chunk only");
+
+    let relative = |a: &[Real], b: &[Real]| {
+        let scale = b.iter().fold(0.0, |m: Real, x| m.max(x.abs()));
+        a.iter()
+            .zip(b)
+            .fold(0.0, |m: Real, (x, y)| m.max((x - y).abs()))
+            / scale
+    };
+    let flat = |f: &[Vector<D>]| f.iter().flatten().copied().collect::<Vec<Real>>();
+    let ds = relative(&sigma, &sigma_serial);
+    let df = relative(&flat(&force), &flat(&force_serial));
+    assert!(
+        ds <= 1e-13 && df <= 1e-13,
+        "D = {D}: σ {ds:e}, force {df:e}"
+    );
+    for threads in [1, 3] {
+        let (_, _, sigma_t, force_t) = on_threads(threads);
+        assert!(
+            sigma_t
+                .iter()
+                .zip(&sigma)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "D = {D}: σ on {threads} threads differs from 2"
+        );
+        assert!(
+            flat(&force_t)
+                .iter()
+                .zip(flat(&force))
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "D = {D}: forces on {threads} threads differ from 2"
+        );
+    }
 }

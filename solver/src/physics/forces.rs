@@ -6,10 +6,12 @@
 //! evaluated once and applied ± when symmetric. The kernel gradient is normalized by the
 //! lattice moment M (see [`crate::kernel::lattice_gradient_moment`]).
 
+use crate::disjoint::Disjoint;
 use crate::kernel::Kernel;
 use crate::math::{norm2, sub, Real, Vector};
-use crate::pairs::PairList;
+use crate::pairs::{PairList, MAX_CHUNKS};
 use crate::particles::PhaseTable;
+use crate::threads::{for_each_block, for_each_task};
 
 /// η̄ for every ordered pair of phase slots; a fluid–wall pair uses the fluid's own viscosity
 /// (the no-slip wall shears the fluid at the fluid's viscosity).
@@ -187,36 +189,60 @@ impl<const D: usize> ForceFactors<D> {
         p: &[Real],
         start: usize,
     ) {
-        self.p_over_sigma2.truncate(start);
-        self.inv_sigma2.truncate(start);
-        self.packed.truncate(start);
-        self.packed32.truncate(start);
-        for k in start..sigma.len() {
-            let inv = 1.0 / (sigma[k] * sigma[k]);
-            self.inv_sigma2.push(inv);
-            self.p_over_sigma2.push(p[k] * inv);
-        }
+        let n = sigma.len();
+        self.inv_sigma2.resize(n, 0.0);
+        self.p_over_sigma2.resize(n, 0.0);
+        let (inv_sigma2, p_over_sigma2) = (&mut self.inv_sigma2, &mut self.p_over_sigma2);
+        for_each_block(&mut inv_sigma2[start..], |k0, block| {
+            for (k, inv) in (start + k0..).zip(block) {
+                *inv = 1.0 / (sigma[k] * sigma[k]);
+            }
+        });
+        for_each_block(&mut p_over_sigma2[start..], |k0, block| {
+            for (k, f) in (start + k0..).zip(block) {
+                *f = p[k] * inv_sigma2[k];
+            }
+        });
+        let (inv_sigma2, p_over_sigma2) = (&*inv_sigma2, &*p_over_sigma2);
         match (self.precision, &self.frame) {
             (Precision::F64, _) => {
-                for k in start..sigma.len() {
-                    self.packed.push(ForceInput {
-                        x: pos[k],
-                        v: vel[k],
-                        p_over_sigma2: self.p_over_sigma2[k],
-                        inv_sigma2: self.inv_sigma2[k],
-                    });
-                }
+                let record = ForceInput {
+                    x: [0.0; D],
+                    v: [0.0; D],
+                    p_over_sigma2: 0.0,
+                    inv_sigma2: 0.0,
+                };
+                self.packed.resize(n, record);
+                for_each_block(&mut self.packed[start..], |k0, block| {
+                    for (k, r) in (start + k0..).zip(block) {
+                        *r = ForceInput {
+                            x: pos[k],
+                            v: vel[k],
+                            p_over_sigma2: p_over_sigma2[k],
+                            inv_sigma2: inv_sigma2[k],
+                        };
+                    }
+                });
             }
             (Precision::F32, Some(frame)) => {
                 let s2 = frame.sigma_scale2;
-                for k in start..sigma.len() {
-                    self.packed32.push(ForceInput32 {
-                        x: frame.fixed(&pos[k]),
-                        v: std::array::from_fn(|d| vel[k][d] as f32),
-                        p: (self.p_over_sigma2[k] * s2) as f32,
-                        i: (self.inv_sigma2[k] * s2) as f32,
-                    });
-                }
+                let record = ForceInput32 {
+                    x: [0; D],
+                    v: [0.0; D],
+                    p: 0.0,
+                    i: 0.0,
+                };
+                self.packed32.resize(n, record);
+                for_each_block(&mut self.packed32[start..], |k0, block| {
+                    for (k, r) in (start + k0..).zip(block) {
+                        *r = ForceInput32 {
+                            x: frame.fixed(&pos[k]),
+                            v: std::array::from_fn(|d| vel[k][d] as f32),
+                            p: (p_over_sigma2[k] * s2) as f32,
+                            i: (inv_sigma2[k] * s2) as f32,
+                        };
+                    }
+                });
             }
             (Precision::F32, None) => unreachable!("the f32 force pass needs a frame"),
         }
@@ -307,23 +333,104 @@ pub fn add_pair_forces<const D: usize, K: Kernel<D>>(
     gradient_scale: Real,
     force: &mut [Vector<D>],
 ) {
+    let force = Disjoint::new(force);
+    // SAFETY: `force` is this call's exclusive borrow, and nothing else runs on it.
+    unsafe {
+        pair_loop_at(
+            kernel,
+            pairs,
+            range,
+            phase,
+            n_phases,
+            eta_pair,
+            factors,
+            gradient_scale,
+            &force,
+        )
+    };
+}
+
+/// [`add_pair_forces`] over the slabs of a list built on threads
+/// ([`crate::pairs::build_pairs_on_slabs`]: the range [`PairList::slabbed`]) on the threads of
+/// the current rayon pool, in the build's two phases of chunks ([`PairList::chunk_tasks`]); the
+/// sums come in the same order on any number of threads.
+#[allow(clippy::too_many_arguments)]
+pub fn add_pair_forces_on_slabs<const D: usize, K: Kernel<D> + Sync>(
+    kernel: &K,
+    pairs: &PairList,
+    phase_of: &[u8],
+    n_phases: usize,
+    eta_pair: &[Real],
+    factors: &ForceFactors<D>,
+    gradient_scale: Real,
+    force: &mut [Vector<D>],
+) {
+    let force = Disjoint::new(force);
+    for phase in 0..2 {
+        let mut tasks: [_; MAX_CHUNKS] = std::array::from_fn(|_| 0..0);
+        for (task, range) in tasks.iter_mut().zip(pairs.chunk_tasks(phase)) {
+            *task = range;
+        }
+        for_each_task(
+            &mut tasks[..pairs.chunks.len().saturating_sub(1)],
+            |range| {
+                // SAFETY: the tasks of one phase touch disjoint particles (the build's guarantee,
+                // `PairList::chunk_tasks`).
+                unsafe {
+                    pair_loop_at(
+                        kernel,
+                        pairs,
+                        range.clone(),
+                        phase_of,
+                        n_phases,
+                        eta_pair,
+                        factors,
+                        gradient_scale,
+                        &force,
+                    )
+                }
+            },
+        );
+    }
+}
+
+/// The pair loop of the precision and symmetry of `factors` and `pairs`.
+///
+/// # Safety
+/// While it runs, no other thread touches the entries of `force` of the particles of the pairs
+/// `range`.
+#[allow(clippy::too_many_arguments)]
+unsafe fn pair_loop_at<const D: usize, K: Kernel<D>>(
+    kernel: &K,
+    pairs: &PairList,
+    range: std::ops::Range<usize>,
+    phase: &[u8],
+    n_phases: usize,
+    eta_pair: &[Real],
+    factors: &ForceFactors<D>,
+    gradient_scale: Real,
+    force: &Disjoint<'_, Vector<D>>,
+) {
     if let (Precision::F32, Some(frame)) = (factors.precision, &factors.frame) {
         let pair_loop = if pairs.symmetric {
             pair_loop32::<D, K, true>
         } else {
             pair_loop32::<D, K, false>
         };
-        pair_loop(
-            kernel,
-            pairs,
-            range,
-            phase,
-            n_phases,
-            frame,
-            &factors.packed32,
-            gradient_scale,
-            force,
-        );
+        // SAFETY: the caller's contract.
+        unsafe {
+            pair_loop(
+                kernel,
+                pairs,
+                range,
+                phase,
+                n_phases,
+                frame,
+                &factors.packed32,
+                gradient_scale,
+                force,
+            )
+        };
         return;
     }
     // The symmetry is a const parameter so each loop body is compiled without the branch.
@@ -332,22 +439,27 @@ pub fn add_pair_forces<const D: usize, K: Kernel<D>>(
     } else {
         pair_loop::<D, K, false>
     };
-    pair_loop(
-        kernel,
-        pairs,
-        range,
-        phase,
-        n_phases,
-        eta_pair,
-        &factors.packed,
-        gradient_scale,
-        force,
-    );
+    // SAFETY: the caller's contract.
+    unsafe {
+        pair_loop(
+            kernel,
+            pairs,
+            range,
+            phase,
+            n_phases,
+            eta_pair,
+            &factors.packed,
+            gradient_scale,
+            force,
+        )
+    };
 }
 
+/// # Safety
+/// As [`pair_loop_at`].
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn pair_loop<const D: usize, K: Kernel<D>, const SYMMETRIC: bool>(
+unsafe fn pair_loop<const D: usize, K: Kernel<D>, const SYMMETRIC: bool>(
     kernel: &K,
     pairs: &PairList,
     range: std::ops::Range<usize>,
@@ -356,12 +468,13 @@ fn pair_loop<const D: usize, K: Kernel<D>, const SYMMETRIC: bool>(
     eta_pair: &[Real],
     packed: &[ForceInput<D>],
     gradient_scale: Real,
-    force: &mut [Vector<D>],
+    force: &Disjoint<'_, Vector<D>>,
 ) {
     for (i, run) in pairs.runs_in(range) {
         let a = packed[i];
         let eta_row = &eta_pair[phase[i] as usize * n_phases..][..n_phases];
-        let mut sum = force[i];
+        // SAFETY (here and below): the caller's contract; each reference ends in its statement.
+        let mut sum = unsafe { *force.get(i) };
         for &[_, j] in run {
             let j = j as usize;
             let f = pair_force(kernel, &a, &packed[j], eta_row[phase[j] as usize]);
@@ -370,21 +483,25 @@ fn pair_loop<const D: usize, K: Kernel<D>, const SYMMETRIC: bool>(
                 sum[d] += f[d];
             }
             if SYMMETRIC {
+                let fj = unsafe { force.get(j) };
                 for d in 0..D {
-                    force[j][d] -= f[d];
+                    fj[d] -= f[d];
                 }
             }
         }
-        force[i] = sum;
+        unsafe { *force.get(i) = sum };
     }
 }
 
 /// The `f32` twin of [`pair_loop`] ([`Precision::F32`]): the same runs and order, each pair's
 /// bracket of [`Frame32`] in `f32` from the 32-byte records, converted to `f64` and scaled
 /// there, so the sums over the pairs (`force`) accumulate in `f64`.
+///
+/// # Safety
+/// As [`pair_loop_at`].
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn pair_loop32<const D: usize, K: Kernel<D>, const SYMMETRIC: bool>(
+unsafe fn pair_loop32<const D: usize, K: Kernel<D>, const SYMMETRIC: bool>(
     kernel: &K,
     pairs: &PairList,
     range: std::ops::Range<usize>,
@@ -393,14 +510,15 @@ fn pair_loop32<const D: usize, K: Kernel<D>, const SYMMETRIC: bool>(
     frame: &Frame32,
     packed: &[ForceInput32<D>],
     gradient_scale: Real,
-    force: &mut [Vector<D>],
+    force: &Disjoint<'_, Vector<D>>,
 ) {
     let scale = frame.force_scale * gradient_scale;
     let q_over_h = frame.q_over_h;
     for (i, run) in pairs.runs_in(range) {
         let a = packed[i];
         let eta_row = &frame.eta[phase[i] as usize * n_phases..][..n_phases];
-        let mut sum = force[i];
+        // SAFETY (here and below): the caller's contract; each reference ends in its statement.
+        let mut sum = unsafe { *force.get(i) };
         for &[_, j] in run {
             let j = j as usize;
             let b = &packed[j];
@@ -419,12 +537,13 @@ fn pair_loop32<const D: usize, K: Kernel<D>, const SYMMETRIC: bool>(
                 sum[d] += f[d];
             }
             if SYMMETRIC {
+                let fj = unsafe { force.get(j) };
                 for d in 0..D {
-                    force[j][d] -= f[d];
+                    fj[d] -= f[d];
                 }
             }
         }
-        force[i] = sum;
+        unsafe { *force.get(i) = sum };
     }
 }
 

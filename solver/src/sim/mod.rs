@@ -11,11 +11,13 @@
 //!    ([`crate::cells`]);
 //! 3. `neighbours_whole` / `neighbours_split`: periodic ghosts ([`crate::halo`]), the MPI halo,
 //!    the cell list and the pair lists with σ (each pair's kernel value is added as the pair is
-//!    found, [`crate::pairs::DensitySink`]);
+//!    found, [`crate::pairs::DensitySink`]; the default build on the rank's threads,
+//!    [`crate::pairs::build_pairs_on_slabs`]);
 //! 4. `density_and_pressure`: ρ = mσ, the equation of state ([`crate::physics::eos`]), the
 //!    inlet and outlet buffers' pressure and velocity, a ghost refresh;
 //! 5. `wall_boundary`: the wall particles' pressure and velocity ([`crate::physics::walls`]);
-//! 6. `pair_forces`: pressure and viscous pair forces ([`crate::physics::forces`]);
+//! 6. `pair_forces`: pressure and viscous pair forces ([`crate::physics::forces`]; on the
+//!    threads for the slabs of the default build);
 //! 7. `surface_tension`: the surface force and wetting ([`crate::physics::surface_tension`]);
 //! 8. `accelerations`: a = F/m + g, the mean-velocity forcing of a phase
 //!    ([`crate::physics::forcing`]), the accelerations the buffers prescribe;
@@ -44,14 +46,14 @@ use crate::halo::{add_periodic_ghosts, add_periodic_ghosts_from};
 use crate::kernel::Kernel;
 use crate::math::{norm, norm2, Real, Vector};
 use crate::pairs::{
-    build_boundary_pairs_with, build_pairs_with, role_flags, DensitySink, InterfacePairs, PairList,
-    PairOrder, PairScratch, Stencils, FLUID, OWNED_FLUID, OWNED_WALL,
+    build_boundary_pairs_with, build_pairs_on_slabs, build_pairs_with, role_flags, DensitySink,
+    InterfacePairs, PairList, PairOrder, PairScratch, Stencils, FLUID, OWNED_FLUID, OWNED_WALL,
 };
 use crate::particles::{Particles, PhaseTable};
 use crate::physics::eos::{density_and_pressure, tait_table, Tait};
 use crate::physics::forces::{
-    accelerations, add_pair_forces, pair_forces, pair_viscosity_table, ForceFactors, Frame32,
-    Precision,
+    accelerations, add_pair_forces, add_pair_forces_on_slabs, pair_forces, pair_viscosity_table,
+    ForceFactors, Frame32, Precision,
 };
 use crate::physics::forcing::Forcing;
 use crate::physics::open_boundaries::PermeableBoundaries;
@@ -418,13 +420,34 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let flat = self.whole_list_passes;
         let add_forces =
             |range: std::ops::Range<usize>, parts: &mut Particles<D>, factors: &ForceFactors<D>| {
+                let on_slabs = !range.is_empty() && range == pairs.slabbed();
                 if flat {
-                    pair_forces(
+                    // The slow twin walks the pairs in the order the threads add them: the
+                    // tasks of the chunks' two phases one after the other.
+                    let ranges: Vec<std::ops::Range<usize>> = if on_slabs {
+                        (0..2).flat_map(|phase| pairs.chunk_tasks(phase)).collect()
+                    } else {
+                        vec![range]
+                    };
+                    for range in ranges {
+                        pair_forces(
+                            kernel,
+                            &pairs.fluid[range],
+                            pairs.symmetric,
+                            &parts.pos,
+                            &parts.vel,
+                            &parts.phase,
+                            n_phases,
+                            eta,
+                            factors,
+                            scale,
+                            &mut parts.acc,
+                        );
+                    }
+                } else if on_slabs {
+                    add_pair_forces_on_slabs(
                         kernel,
-                        &pairs.fluid[range],
-                        pairs.symmetric,
-                        &parts.pos,
-                        &parts.vel,
+                        pairs,
                         &parts.phase,
                         n_phases,
                         eta,
@@ -531,22 +554,37 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
         let t0 = self.timers.start();
         parts.sigma.fill(self.kernel.w(0.0));
         let interface = start_interface(&mut self.surface, self.whole_list_passes);
-        build_pairs_with(
-            &mut ws.pairs,
-            &mut ws.pair_scratch,
-            &parts.pos,
-            &ws.flags,
-            &ws.cells,
-            &self.grid,
-            &self.stencils,
-            self.kernel.cutoff(),
-            self.switches.pairs,
-            self.switches.symmetric,
-            &mut (
-                DensitySink::new(&self.kernel, &mut parts.sigma),
-                interface.map(|x| x.sink(&parts.phase)),
-            ),
-        );
+        if self.switches.pairs == PairOrder::CubeCentred && self.switches.symmetric {
+            build_pairs_on_slabs(
+                &mut ws.pairs,
+                &mut ws.pair_scratch,
+                &parts.pos,
+                &ws.flags,
+                &ws.cells,
+                &self.grid,
+                &self.stencils,
+                &self.kernel,
+                &mut parts.sigma,
+                interface.map(|x| (parts.phase.as_slice(), x)),
+            );
+        } else {
+            build_pairs_with(
+                &mut ws.pairs,
+                &mut ws.pair_scratch,
+                &parts.pos,
+                &ws.flags,
+                &ws.cells,
+                &self.grid,
+                &self.stencils,
+                self.kernel.cutoff(),
+                self.switches.pairs,
+                self.switches.symmetric,
+                &mut (
+                    DensitySink::new(&self.kernel, &mut parts.sigma),
+                    interface.map(|x| x.sink(&parts.phase)),
+                ),
+            );
+        }
         ws.interior_pairs = 0;
         self.timers.stop(TimerPhase::Pairs, t0);
     }
@@ -573,7 +611,7 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                 timers.stop(TimerPhase::CellList, t0);
                 let t0 = timers.start();
                 parts.sigma.fill(kernel.w(0.0));
-                build_pairs_with(
+                build_pairs_on_slabs(
                     &mut ws.pairs,
                     &mut ws.pair_scratch,
                     &parts.pos,
@@ -581,13 +619,11 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                     cells,
                     grid,
                     stencils,
-                    cutoff,
-                    PairOrder::CubeCentred,
-                    true,
-                    &mut (
-                        DensitySink::new(kernel, &mut parts.sigma),
-                        interface.as_deref_mut().map(|x| x.sink(&parts.phase)),
-                    ),
+                    kernel,
+                    &mut parts.sigma,
+                    interface
+                        .as_deref_mut()
+                        .map(|x| (parts.phase.as_slice(), x)),
                 );
                 timers.stop(TimerPhase::Pairs, t0);
             });

@@ -123,3 +123,64 @@ fn cell_pairs_follow_default<const D: usize>(text: &str, steps: usize) {
         "D = {D}: relative differences a {da:e}, v {dv:e}, x {dx:e}"
     );
 }
+
+/// A run is bitwise the same on 1, 2 and 3 threads: the two-phase box with surface tension
+/// (2D and 3D) and the contact-angle sample (walls, wetting), 5 steps each.
+#[test]
+fn steps_are_bitwise_the_same_on_any_thread_count() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../samples/contact-angle-2d.toml"
+    );
+    let wetting = std::fs::read_to_string(path)
+        .unwrap()
+        .replace("\ndx = 0.01\n", "\ndx = 0.0125\n");
+    same_on_threads::<3>(&two_phase_box_case(3, 12), 5);
+    same_on_threads::<2>(&two_phase_box_case(2, 32), 5);
+    same_on_threads::<2>(&wetting, 5);
+}
+
+fn same_on_threads<const D: usize>(text: &str, steps: usize) {
+    let case = Case::parse(text, Path::new("(test)")).unwrap();
+    // x, v and a of the owned particles as bits, after `steps` steps on `threads` threads.
+    let run = |threads: usize| -> [Vec<u64>; 3] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut sim: Simulation<D, Wendland> = simulation_from_case(&case, None).unwrap();
+            sim.initialize().unwrap();
+            for _ in 0..steps {
+                sim.step().unwrap();
+            }
+            assert!(
+                sim.ws.pairs.chunks.len() >= 3,
+                "one chunk: nothing runs at once"
+            );
+            let n = sim.parts.n_real;
+            let bits = |v: &[Vector<D>]| -> Vec<u64> {
+                v[..n].iter().flatten().map(|x| x.to_bits()).collect()
+            };
+            [
+                bits(&sim.parts.pos),
+                bits(&sim.parts.vel),
+                bits(&sim.parts.acc),
+            ]
+        })
+    };
+    let one = run(1);
+    for threads in [2, 3] {
+        let other = run(threads);
+        for (name, a, b) in [
+            ("x", &one[0], &other[0]),
+            ("v", &one[1], &other[1]),
+            ("a", &one[2], &other[2]),
+        ] {
+            assert!(
+                a == b,
+                "D = {D}: {name} on {threads} threads differs from 1 thread"
+            );
+        }
+    }
+}
