@@ -84,6 +84,38 @@ fn overlapped_halo_is_bitwise_the_blocking_one() {
     }
 }
 
+/// The `f32` force pass (`[numerics] precision = "f32"`) on 1, 2 and 3 ranks: the pair terms
+/// come from fixed-point positions relative to the global box's corner, so a rank sees the
+/// serial run's f32 inputs and only the f64 sums differ in order (3 ranks give uneven slabs);
+/// the runs differ from the same case at f64.
+#[test]
+fn f32_force_pass_is_the_same_on_1_2_3_ranks() {
+    for (name, text, (from, to)) in [
+        (
+            "periodic box",
+            cases::periodic_box("per-rank"),
+            ("time = {", "numerics = { precision = \"f32\" }\ntime = {"),
+        ),
+        (
+            "3D multiphase box",
+            cases::multiphase_box_3d("per-rank"),
+            ("[time]", "[numerics]\nprecision = \"f32\"\n\n[time]"),
+        ),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let f64_case = write(dir.path(), "f64.toml", &text);
+        let f64_job = run_jobs(&dir.path().join("f64"), &f64_case, &[1], 20);
+        let case = write(dir.path(), "f32.toml", &edit(&text, &[(from, to)]));
+        let jobs = run_jobs(dir.path(), &case, &[1, 2, 3], 20);
+        assert_jobs_match(&format!("{name} at f32"), &jobs, 20);
+        assert_ne!(
+            last_state(&jobs[0].out).fields[0],
+            last_state(&f64_job[0].out).fields[0],
+            "{name}: the f32 run is the f64 one (precision key not in effect?)"
+        );
+    }
+}
+
 /// With `sorted = false` the compaction keeps the memory order and removes the migrated
 /// particles by itself; 3 ranks give uneven slabs.
 #[test]
