@@ -355,9 +355,12 @@ fn slab_build<const D: usize>(n: usize) {
         let mut force = vec![[0.0; D]; parts.len()];
         let args = (&kernel, list, &parts.phase, n_phases, &eta, &factors);
         if slabs {
-            add_pair_forces_on_slabs(
-                args.0, args.1, args.2, args.3, args.4, args.5, 1.0, &mut force,
-            );
+            // SAFETY: `list` comes from `build_pairs_on_slabs` unchanged.
+            unsafe {
+                add_pair_forces_on_slabs(
+                    args.0, args.1, args.2, args.3, args.4, args.5, 1.0, &mut force,
+                )
+            };
         } else {
             let all = 0..list.fluid.len();
             add_pair_forces(

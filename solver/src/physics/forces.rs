@@ -354,8 +354,13 @@ pub fn add_pair_forces<const D: usize, K: Kernel<D>>(
 /// ([`crate::pairs::build_pairs_on_slabs`]: the range [`PairList::slabbed`]) on the threads of
 /// the current rayon pool, in the build's two phases of chunks ([`PairList::chunk_tasks`]); the
 /// sums come in the same order on any number of threads.
+///
+/// # Safety
+/// `pairs` must be as [`crate::pairs::build_pairs_on_slabs`] left it (its fluid pairs, runs,
+/// slabs and chunks unchanged, a boundary build appended at most): the threads rely on the
+/// tasks of one phase touching disjoint particles.
 #[allow(clippy::too_many_arguments)]
-pub fn add_pair_forces_on_slabs<const D: usize, K: Kernel<D> + Sync>(
+pub unsafe fn add_pair_forces_on_slabs<const D: usize, K: Kernel<D> + Sync>(
     kernel: &K,
     pairs: &PairList,
     phase_of: &[u8],

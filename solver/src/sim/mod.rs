@@ -445,16 +445,20 @@ impl<const D: usize, K: Kernel<D>> Simulation<D, K> {
                         );
                     }
                 } else if on_slabs {
-                    add_pair_forces_on_slabs(
-                        kernel,
-                        pairs,
-                        &parts.phase,
-                        n_phases,
-                        eta,
-                        factors,
-                        scale,
-                        &mut parts.acc,
-                    );
+                    // SAFETY: `pairs` is this step's list from `build_pairs_on_slabs`, with
+                    // the boundary pairs appended at most.
+                    unsafe {
+                        add_pair_forces_on_slabs(
+                            kernel,
+                            pairs,
+                            &parts.phase,
+                            n_phases,
+                            eta,
+                            factors,
+                            scale,
+                            &mut parts.acc,
+                        );
+                    }
                 } else {
                     add_pair_forces(
                         kernel,
