@@ -34,14 +34,6 @@ impl<'a, T> Disjoint<'a, T> {
         }
     }
 
-    pub fn len(&self) -> usize {
-        self.len
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
-    }
-
     /// Element `i` (bounds-checked like a slice index).
     ///
     /// # Safety
