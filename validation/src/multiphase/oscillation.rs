@@ -15,10 +15,6 @@
 //! per cent (the inner and outer potential flows slip past each other, so the vorticity layer's
 //! correction is O(√Oh)), and the box's images lengthen the period further.
 //!
-//! The ratio-1 sample runs at h = 1.6 dx: at its low viscosity the spurious currents of the
-//! default 1.3 dx stir the mode's coordinate as much as the mode moves it once it has decayed
-//! for a period, and the fit would read noise.
-//!
 //! **The mode's energy budget.** The check also reports the damping rate each force term
 //! contributes: with q = ½ Σ m (x² − y²) of the liquid about its centre, q̈ = Σ_k Q_k + Σ m
 //! (u² − v²) exactly, Q_k = Σ F_k·(x, −y) the generalized force of term k (pressure, surface
